@@ -51,9 +51,10 @@ TOOL_LABEL = {"lmi": "lmihinf LMI", "riccati": "lmihinf Riccati", "control": "py
 QUICK = ("AC1", "AC4", "HE5", "DIS1", "EB1", "NN14")
 MAX_NX = 60
 # SB10AD either finishes within seconds or loops forever (HE1: still running after 300 s);
-# its slowest successful run here took 12 s (LAH, one BLAS thread, load average ~11 on 2
-# cores). 30 s is 2.5x that, and keeps the ~50 hanging plants from dominating the run.
-CONTROL_TIMEOUT = 30.0
+# its slowest successful run here took 13.4 s (EB5, one BLAS thread, the machine shared
+# with other jobs), the next ones 8.4 s and 6.5 s. 20 s is 1.5x that, and keeps the ~57
+# hanging plants from dominating the run (30 s made them 29 of its 59 minutes).
+CONTROL_TIMEOUT = 20.0
 AGREE_RTOL = 1e-6  # the accuracy target of issue 7 for LMI vs Riccati gamma_opt
 TRACEBACK_CHARS = 500  # enough for the raising frame and the message
 WARM_UP = "AC4"  # 4 states, solved by all three tools in < 1 s

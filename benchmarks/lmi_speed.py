@@ -10,7 +10,10 @@ seconds per interior-point iteration of the first elimination solve, the cvxpy s
 the total (target <= 30 % for n >= 12), and the accuracy of ``gamma_opt`` before
 (``gamma_opt_sdp``) and after the polish against the Riccati method (reference only, not
 part of the timing). Random plants from :func:`lmihinf.examples.random_plant` with
-nw = nz = 3, nu = ny = 2. Run with ``OPENBLAS_NUM_THREADS=1`` on a shared machine.
+nw = nz = 3, nu = ny = 2 and, by default, 2 unstable modes (``--n-unstable``; ``-1``
+gives the generator's plain draw, about half of the modes unstable, whose optimal level
+is 3e7 .. 2e9 at n = 36 -- a conditioning test, not a size test). Run with
+``OPENBLAS_NUM_THREADS=1`` on a shared machine.
 """
 
 import argparse
@@ -28,8 +31,9 @@ import lmihinf  # noqa: E402
 from lmihinf import examples  # noqa: E402
 
 
-def _task(n, seed):
-    P = examples.random_plant(n, 3, 2, 3, 2, rng=np.random.default_rng(seed))
+def _task(n, seed, n_unstable):
+    P = examples.random_plant(n, 3, 2, 3, 2, rng=np.random.default_rng(seed),
+                              n_unstable=None if n_unstable < 0 else n_unstable)
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings(record=True) as caught:
@@ -65,6 +69,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[6, 12, 24, 36, 48])
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--n-unstable", type=int, default=2, help="unstable modes per plant (-1: half, unshifted)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "lmi_speed.json"))
     a = ap.parse_args()
@@ -73,7 +78,7 @@ def main():
           "gap SDP | gap polished |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for n in a.sizes:
-        out = run(_task, (n, a.seed), timeout=a.timeout)
+        out = run(_task, (n, a.seed, a.n_unstable), timeout=a.timeout)
         r = out.get("value") if out["status"] == "ok" else None
         if not isinstance(r, dict):
             r = dict(n=n, error=f"{out['status']}: {out.get('error_class')}: {out.get('error_message')}"[:200],

@@ -2,32 +2,46 @@
 
 Designs the default controller (:data:`lmihinf.job.DEFAULT_WEIGHTS`; by the Riccati method so
 that the benchmark measures the simulator, not the LMI solver -- the two controllers solve
-the same problem to the same gamma), then simulates
-the paper's scenario on the 4-mode robot (friction, noise seed 0) and prints the wall time,
-the number of right-hand-side evaluations and segments, and the cost of one
-``forward_dynamics`` call measured in the same run (the simulation's cost is roughly
-evaluations x that cost).
+the same problem to the same gamma), then simulates the paper's scenario (friction, noise
+seed 0) with each requested method in the same run and prints, per method, the wall time,
+the right-hand-side evaluations, segments and (exprb32) steps, rejected steps and matrix
+exponentials, the cost of one ``forward_dynamics`` call measured in the same run, the
+maximum |theta| and |q| difference to the first method over the common horizon, and the
+wall-time ratio of every method to the first one (per simulated second: the first method
+may run on a shorter horizon, ``--ref-t-final``; its wall time is then scaled by the
+horizons' ratio and the ratio flagged so).
+Writes ``benchmarks/results/sim_speed.json``.
 
 Usage::
 
-    python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--method LSODA] [--rtol R] [--atol A]
+    python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--methods LSODA exprb32]
+        [--ref-t-final T] [--rtol R] [--atol A] [--out FILE]
 """
 
 import argparse
 import json
+import pathlib
 import time
 
 import numpy as np
+
+
+def _plain(x):
+    """numpy scalars (e.g. solve_ivp's int32 counts) as Python numbers for json."""
+    return x.item()
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-final", type=float, default=100.0)
     ap.add_argument("--modes", type=int, default=4)
-    ap.add_argument("--method", default=None, help="solve_ivp method (default: the simulator's)")
-    ap.add_argument("--rtol", type=float, default=None)
-    ap.add_argument("--atol", type=float, default=None)
-    ap.add_argument("--json", action="store_true", help="print one JSON line")
+    ap.add_argument("--methods", nargs="+", default=["LSODA", "exprb32"],
+                    help="simulate methods; the first is the reference of the ratios")
+    ap.add_argument("--ref-t-final", type=float, default=None,
+                    help="run the first method on this shorter horizon (its wall time scaled)")
+    ap.add_argument("--rtol", type=float, default=1e-5)
+    ap.add_argument("--atol", type=float, default=1e-7)
+    ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results" / "sim_speed.json"))
     args = ap.parse_args()
 
     import lmihinf
@@ -45,20 +59,31 @@ def main():
     for _ in range(n_calls):
         robot_s.forward_dynamics(x, np.zeros(3))
     t_call = (time.perf_counter() - t0) / n_calls
-    kw = {k: v for k, v in (("method", args.method), ("rtol", args.rtol), ("atol", args.atol)) if v is not None}
-    sim = simulate(robot_s, K, t_final=args.t_final, noise=band_limited_noise(args.t_final, seed=0), **kw)
-    st = sim.stats
-    row = dict(t_final=args.t_final, modes=args.modes, wall_time=st["wall_time"],
-               ratio_wall_to_simulated=st["wall_time"] / args.t_final, target_wall_time=args.t_final / 10,
-               nfev=st["nfev"], njev=st["njev"], segments=st["segments"], method=st["method"], rtol=st["rtol"],
-               atol=st["atol"], forward_dynamics_us=t_call * 1e6,
-               fraction_in_forward_dynamics=st["nfev"] * t_call / st["wall_time"], model_load_s=t_model,
-               diverged=sim.diverged, rms_error=sim.rms_error().tolist())
-    if args.json:
-        print(json.dumps(row))
-        return
-    for k, v in row.items():
-        print(f"{k:32s} {v}")
+    rows, first = [], None
+    for i, method in enumerate(args.methods):
+        T = args.ref_t_final if (i == 0 and args.ref_t_final) else args.t_final
+        sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method,
+                       rtol=args.rtol, atol=args.atol)
+        st = sim.stats
+        row = dict(method=method, t_final=T, modes=args.modes, wall_time=st["wall_time"],
+                   wall_per_simulated_s=st["wall_time"] / T, target_wall_per_simulated_s=0.1,
+                   **{k: st[k] for k in ("nfev", "njev", "segments", "steps", "rejected", "nexpm", "jacobian",
+                                         "rtol", "atol") if k in st},
+                   forward_dynamics_us=t_call * 1e6, fraction_in_forward_dynamics=st["nfev"] * t_call / st["wall_time"],
+                   diverged=sim.diverged, rms_error=sim.rms_error().tolist())
+        if first is None:
+            first = sim
+        else:
+            n = min(sim.t.size, first.t.size)
+            row["max_abs_theta_diff_to_first"] = float(np.abs(sim.theta[:n] - first.theta[:n]).max())
+            row["max_abs_q_diff_to_first"] = float(np.abs(sim.q[:n] - first.q[:n]).max())
+            row["wall_ratio_to_first"] = row["wall_per_simulated_s"] / rows[0]["wall_per_simulated_s"]
+            row["ratio_scaled_from_shorter_horizon"] = T != rows[0]["t_final"]
+        rows.append(row)
+        print(json.dumps(row, default=_plain), flush=True)
+    out = pathlib.Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows), indent=1, default=_plain) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,8 @@ from dataclasses import dataclass, fields, replace as _replace
 
 __all__ = ["Settings", "DEFAULT_SETTINGS"]
 
+_CHOICES = {"lmi_controller_step": ("auto", "change_of_variables")}
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -55,6 +57,13 @@ class Settings:
         plants, see lmihinf.lmi.synthesize); at 1e-9 the last re-scaled pass still ends ``optimal_inaccurate``
         on 13 of 21 test plants (after 3 solves each), at 1e-8 on 8, with the same
         gamma accuracy.
+    lmi_controller_eps : float
+        Clarabel's tolerances for the margin problem of the decoupled controller step
+        (``lmi_controller_step="auto"``): its solution need only be strictly feasible, and
+        it is checked afterwards (margin of the full change-of-variables LMI, then the
+        independent verification of the controller). Measured on the random 48-state
+        plant of ``benchmarks/lmi_speed.py``: at 1e-8 the first solve ended
+        ``optimal_inaccurate`` after 70 s and a second bound had to be tried.
     lmi_max_iter : int
         Clarabel's iteration limit. Reaching it is a :class:`lmihinf.SolverError`, never a
         certificate.
@@ -63,6 +72,15 @@ class Settings:
     lmi_rescale_passes : int
         How many re-scaled re-solves the LMI method may do when the solver reports an
         inaccurate solution or the result fails verification.
+    lmi_controller_step : {"auto", "change_of_variables"}
+        The controller LMI of the LMI method. ``"auto"``: in continuous time, first the
+        change-of-variables LMI with ``A_hat`` eliminated (two ``(n + nw + nz)``-square
+        blocks instead of one ``(2n + nw + nz)``-square one, ``D_K = 0``; see
+        ``lmihinf.lmi._decoupled``), then, if it gives no verified controller, the full
+        change-of-variables LMI; in discrete time the full one.
+        ``"change_of_variables"``: always the full one. Measured on the random plants of
+        ``benchmarks/lmi_speed.py`` (2 unstable modes): the controller step took 3.2 s
+        instead of 8.7 s at n = 24 and 12.5 s instead of 61 s at n = 36 (separate runs).
     riccati_gamma_rtol : float
         Relative width of the final gamma bracket of the Riccati gamma-iteration.
     riccati_gamma_atol : float
@@ -87,9 +105,11 @@ class Settings:
     # LMI method
     lmi_backoff: float = 5e-3
     lmi_eps: float = 1e-8
+    lmi_controller_eps: float = 1e-6
     lmi_max_iter: int = 500
     lmi_time_limit: float = 600.0
     lmi_rescale_passes: int = 2
+    lmi_controller_step: str = "auto"
     # Riccati method
     riccati_gamma_rtol: float = 1e-10
     riccati_gamma_atol: float = 1e-12
@@ -100,6 +120,10 @@ class Settings:
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.name in _CHOICES:
+                if v not in _CHOICES[f.name]:
+                    raise ValueError(f"Settings.{f.name}: expected one of {_CHOICES[f.name]}, found {v!r}")
+                continue
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not v >= 0 or v != v:
                 raise ValueError(f"Settings.{f.name}: expected a number >= 0, found {v!r}")
 

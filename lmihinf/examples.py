@@ -318,7 +318,7 @@ def _positive_int(name, v, minimum):
 
 
 def random_plant(n, nw, nu, nz, ny, rng=None, regular=True, dt=0.0, *, singular="both",
-                 d11=False, d22=False, max_tries=50):
+                 d11=False, d22=False, n_unstable=None, max_tries=50):
     """A random stabilizable and detectable generalized plant.
 
     Parameters
@@ -338,6 +338,14 @@ def random_plant(n, nw, nu, nz, ny, rng=None, regular=True, dt=0.0, *, singular=
         With ``regular=False``: which of ``D12`` and ``D21`` is set to zero.
     d11, d22 : bool
         Draw nonzero ``D11`` / ``D22`` (zero by default).
+    n_unstable : int, optional
+        Continuous time only: shift ``A`` by a multiple of ``I`` so that exactly this many
+        eigenvalues (counted with multiplicity) have positive real part, the shift
+        placing the boundary midway between the two real parts it separates. Without
+        it about half of the eigenvalues are unstable, and with 2 inputs and 2 outputs
+        the optimal level grows fast with ``n`` (measured, seeds 0..3: 2e4 at n = 24,
+        3e7 .. 2e9 at n = 36, where even the Riccati central controller fails
+        verification): large such plants test conditioning, not size.
     max_tries : int
         Redraws allowed until the assumptions hold (a draw fails with probability ~0).
 
@@ -359,6 +367,8 @@ def random_plant(n, nw, nu, nz, ny, rng=None, regular=True, dt=0.0, *, singular=
         raise DimensionError(f"nw: a regular plant needs nw >= ny (D21 full row rank), found nw={nw}, ny={ny}")
     if singular not in ("both", "d12", "d21"):
         raise DimensionError(f"singular: expected 'both', 'd12' or 'd21', found {singular!r}")
+    if n_unstable is not None and (dt > 0 or isinstance(n_unstable, bool) or int(n_unstable) != n_unstable):
+        raise DimensionError(f"n_unstable: expected None (discrete time) or an integer, found {n_unstable!r}")
     rng = np.random.default_rng(rng)
     for _ in range(max_tries):
         A = rng.standard_normal((n, n)) / np.sqrt(n)
@@ -367,8 +377,17 @@ def random_plant(n, nw, nu, nz, ny, rng=None, regular=True, dt=0.0, *, singular=
             A = 1.2 * A / max(np.max(np.abs(lam)), 1e-12)
             if np.min(np.abs(np.abs(np.linalg.eigvals(A)) - 1.0)) < 1e-2:
                 continue
-        elif np.min(np.abs(lam.real)) < 1e-2:
-            continue
+        else:
+            if n_unstable is not None:
+                re = np.sort(lam.real)[::-1]
+                if not 0 <= n_unstable <= n:
+                    raise DimensionError(f"n_unstable: expected an integer in [0, {n}], found {n_unstable!r}")
+                hi = re[n_unstable - 1] if n_unstable > 0 else re[0] + 1.0
+                lo = re[n_unstable] if n_unstable < n else re[-1] - 1.0
+                A = A - 0.5 * (hi + lo) * np.eye(n)
+                lam = np.linalg.eigvals(A)
+            if np.min(np.abs(lam.real)) < 1e-2:
+                continue
         B1 = rng.standard_normal((n, nw))
         B2 = rng.standard_normal((n, nu))
         C1 = rng.standard_normal((nz, n))

@@ -175,3 +175,18 @@ def test_examples_module_is_reachable_from_the_package():
 
     assert mod is examples and "EXAMPLES" in mod.__all__
     assert lmihinf.GeneralizedPlant is GeneralizedPlant
+
+
+@pytest.mark.parametrize("n, k", [(6, 0), (12, 2), (24, 5)])
+def test_random_plant_n_unstable_counts_unstable_modes(n, k):
+    P = examples.random_plant(n, 3, 2, 3, 2, rng=np.random.default_rng(3), n_unstable=k)
+    lam = np.linalg.eigvals(P.A)
+    assert int(np.sum(lam.real > 0)) == k
+    assert np.min(np.abs(lam.real)) >= 1e-2
+
+
+def test_random_plant_n_unstable_rejects_discrete_time_and_bad_counts():
+    with pytest.raises(lmihinf.DimensionError, match="n_unstable"):
+        examples.random_plant(4, 2, 1, 2, 1, dt=0.1, n_unstable=1)
+    with pytest.raises(lmihinf.DimensionError, match="n_unstable"):
+        examples.random_plant(4, 2, 1, 2, 1, n_unstable=5)

@@ -125,7 +125,12 @@ def test_stiff_mixed_sensitivity_controller_verified():
     "sp211",
 ])
 def test_first_controller_solve_within_two_backoffs(name):
-    """The change of variables succeeds at the first backoff and achieves (1 + 2 backoff) gamma_opt."""
+    """The first controller solve succeeds at the first backoff and achieves (1 + 2 backoff) gamma_opt.
+
+    On Ex. 2.11 the decoupled step's controller fails the stability test (the weight's pole
+    at -1e-3 is below the test's threshold relative to its larger ||A_cl||), and the full
+    change of variables at the same backoff is the one solve after it.
+    """
     P = {"sb10fd": examples.sb10fd_example,
          "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),
          "sp211": examples.mixed_sensitivity_sp211}[name]()
@@ -133,8 +138,8 @@ def test_first_controller_solve_within_two_backoffs(name):
         warnings.simplefilter("error", lmihinf.NumericalWarning)  # a recovery would warn
         warnings.filterwarnings("ignore", message=".*polish gives", category=lmihinf.NumericalWarning)
         res = lmihinf.hinfsyn(P, method="lmi")
-    cov = [s for s in res.stats["solves"] if s["phase"] == "change_of_variables"]
-    assert len(cov) == 1, cov
+    steps = [s["phase"] for s in res.stats["solves"] if s["phase"] in ("decoupled", "change_of_variables")]
+    assert steps == (["decoupled", "change_of_variables"] if name == "sp211" else ["decoupled"]), steps
     assert_verified(res, P)
 
 
@@ -332,3 +337,46 @@ def test_property_returned_controllers_are_verified(n, nw, nu, seed, discrete):
     assert res.gamma <= res.gamma_design * (1 + 1e-7)
     # no controller beats the optimum (Riccati reference, independent code)
     assert res.gamma >= riccati_gamma(P) * (1 - 1e-7)
+
+
+@pytest.mark.parametrize("shape, rank", [((2, 9), 2), ((3, 7), 2), ((1, 5), 1), ((4, 4), 4), ((3, 6), 0)])
+def test_sparse_null_basis_spans_the_null_space_with_unit_rows(shape, rank):
+    from lmihinf.lmi._linalg import sparse_null_basis
+
+    rng = np.random.default_rng(7)
+    rows, cols = shape
+    M = rng.standard_normal((rows, rank)) @ rng.standard_normal((rank, cols)) if rank else np.zeros(shape)
+    N = sparse_null_basis(M, 1e-10)
+    assert N.shape == (cols, cols - rank)
+    np.testing.assert_allclose(M @ N, 0.0, atol=1e-12 * max(1.0, np.abs(M).max()))
+    if N.shape[1]:
+        assert np.linalg.matrix_rank(N) == cols - rank
+        # all but `rank` rows are unit vectors: the sparsity the SDP's KKT system relies on
+        unit = [i for i in range(cols) if np.count_nonzero(N[i]) == 1 and np.abs(N[i]).max() == 1.0]
+        assert len(unit) >= cols - rank
+
+
+@pytest.mark.parametrize("name", ["sb10fd", "random8", "singular6"])
+def test_decoupled_and_full_controller_steps_agree(name):
+    """A_hat eliminated (two small blocks, D_K = 0) or not: both verified within (1 + 2 backoff) gamma_opt."""
+    P = {"sb10fd": examples.sb10fd_example,
+         "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),
+         "singular6": lambda: examples.random_plant(6, 3, 2, 3, 2, rng=np.random.default_rng(2), regular=False)}[name]()
+    out = {}
+    for step in ("auto", "change_of_variables"):
+        s = lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step=step)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+            out[step] = lmihinf.hinfsyn(P, method="lmi", settings=s)
+        assert_verified(out[step], P)
+    assert out["auto"].stats["controller_step"] == "decoupled"
+    assert out["change_of_variables"].stats["controller_step"] == "change_of_variables"
+    np.testing.assert_array_equal(out["auto"].K.D, 0.0)
+    np.testing.assert_allclose(out["auto"].gamma_opt, out["change_of_variables"].gamma_opt, rtol=1e-12)
+    for r in out.values():  # the full change-of-variables LMI holds at both solutions
+        assert r.verification.lmi_margins["cov_main"] > 0
+
+
+def test_settings_reject_unknown_controller_step():
+    with pytest.raises(ValueError, match="lmi_controller_step"):
+        lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step="fast")

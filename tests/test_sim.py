@@ -244,3 +244,53 @@ def test_progress_writes_to_given_stream(robot):
     quiet = io.StringIO()
     Progress(enabled=False, stream=quiet).start("x")
     assert quiet.getvalue() == ""
+
+
+def test_exprb32_matches_exact_solution(robot):
+    # linear loop (no friction): exprb32 with the exact (finite-difference) Jacobian; local
+    # errors <= ~atol per step over ~300 steps
+    K = pd_controller()
+    noise = band_limited_noise(3.0, seed=1)
+    x0 = paper_initial_state(1)
+    sim = simulate(robot, K, t_final=3.0, x0=x0, noise=noise, friction=False, method="exprb32",
+                   rtol=1e-8, atol=1e-10)
+    t_s = np.arange(31) * 0.1
+    ref = exact_continuous(robot, K, x0, t_s, noise)
+    idx = np.round(t_s / 0.01).astype(int)
+    np.testing.assert_allclose(sim.theta[idx], ref[:, :3], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(sim.q[idx, 0], ref[:, 3], rtol=0, atol=1e-8)
+    st = sim.stats
+    assert st["jacobian"] == "fd" and st["segments"] == 30
+    assert st["steps"] > 0 and st["nexpm"] == 2 * (st["steps"] + st["rejected"])
+
+
+def test_exprb32_matches_tight_lsoda_with_friction_and_noise(robot):
+    noise = band_limited_noise(2.0, seed=5)
+    kw = dict(t_final=2.0, x0=paper_initial_state(1), noise=noise, friction=True)
+    ref = simulate(robot, pd_controller(), method="LSODA", rtol=1e-10, atol=1e-12, **kw)
+    sim = simulate(robot, pd_controller(), method="exprb32", rtol=1e-7, atol=1e-9, **kw)
+    # local errors <= ~1e-9 over ~3000 steps, the friction's zero crossings included
+    # (measured: 3e-10 rad)
+    np.testing.assert_allclose(sim.theta, ref.theta, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(sim.q, ref.q, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(sim.tau, ref.tau, rtol=0, atol=1e-5)
+
+
+def test_exprb32_discrete_controller(robot):
+    Ts = 0.05
+    Kd = pd_controller(Ts)
+    kw = dict(t_final=1.0, x0=paper_initial_state(1), noise=band_limited_noise(1.0, seed=2), friction=False)
+    ref = simulate(robot, Kd, method="LSODA", rtol=1e-10, atol=1e-12, **kw)
+    sim = simulate(robot, Kd, method="exprb32", rtol=1e-9, atol=1e-11, **kw)
+    np.testing.assert_allclose(sim.theta, ref.theta, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(sim.tau[:5], np.tile(sim.tau[0], (5, 1)))
+
+
+def test_exprb32_diverged_and_refuses_approximate_jacobian(robot):
+    bad = control.ss(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), -50.0 * np.eye(3))
+    sim = simulate(robot, bad, t_final=30.0, x0=paper_initial_state(1), friction=False, method="exprb32")
+    assert sim.diverged and sim.t[-1] < 30.0
+    with pytest.raises(SimulationError, match="jacobian: 'mechanical' is approximate"):
+        simulate(robot, pd_controller(), t_final=0.1, method="exprb32", jacobian="mechanical")
+    with pytest.raises(SimulationError, match="max_step"):
+        simulate(robot, pd_controller(), t_final=0.1, max_step=0.0)

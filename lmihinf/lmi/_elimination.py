@@ -37,18 +37,50 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
-from ._linalg import min_eig, null_basis
+from ._linalg import min_eig, sparse_null_basis
 from ._solve import solve
 
 __all__ = ["elimination_lmis", "solve_elimination"]
 
 
 def _projections(b, rank_rtol):
-    NR = null_basis(np.hstack([b["B2"].T, b["D12"].T]), rank_rtol)
-    NS = null_basis(np.hstack([b["C2"], b["D21"]]), rank_rtol)
+    # any basis of the null spaces will do (a congruence); the sparse one keeps the
+    # affine maps R -> LR, S -> LS sparse for the solver's KKT factorization
+    NR = sparse_null_basis(np.hstack([b["B2"].T, b["D12"].T]), rank_rtol)
+    NS = sparse_null_basis(np.hstack([b["C2"], b["D21"]]), rank_rtol)
     TR = sla.block_diag(NR, np.eye(b["B1"].shape[1]))
     TS = sla.block_diag(NS, np.eye(b["C1"].shape[0]))
     return TR, TS
+
+
+def _lmi_R(b, dt, R, g, TR, bmat, eye):
+    """The projected LMI (4.18) (its discrete analogue for dt > 0), ``<= 0`` when feasible."""
+    A, B1, C1, D11 = b["A"], b["B1"], b["C1"], b["D11"]
+    nw, nz = B1.shape[1], C1.shape[0]
+    if dt > 0:
+        MR = bmat([[A @ R @ A.T - R, A @ R @ C1.T, B1],
+                   [C1 @ R @ A.T, C1 @ R @ C1.T - g * eye(nz), D11],
+                   [B1.T, D11.T, -g * eye(nw)]])
+    else:
+        MR = bmat([[A @ R + R @ A.T, R @ C1.T, B1],
+                   [C1 @ R, -g * eye(nz), D11],
+                   [B1.T, D11.T, -g * eye(nw)]])
+    return TR.T @ MR @ TR
+
+
+def _lmi_S(b, dt, S, g, TS, bmat, eye):
+    """The projected LMI (4.19) (its discrete analogue for dt > 0), ``<= 0`` when feasible."""
+    A, B1, C1, D11 = b["A"], b["B1"], b["C1"], b["D11"]
+    nw, nz = B1.shape[1], C1.shape[0]
+    if dt > 0:
+        MS = bmat([[A.T @ S @ A - S, A.T @ S @ B1, C1.T],
+                   [B1.T @ S @ A, B1.T @ S @ B1 - g * eye(nw), D11.T],
+                   [C1, D11, -g * eye(nz)]])
+    else:
+        MS = bmat([[A.T @ S + S @ A, S @ B1, C1.T],
+                   [B1.T @ S, -g * eye(nw), D11.T],
+                   [C1, D11, -g * eye(nz)]])
+    return TS.T @ MS @ TS
 
 
 def elimination_lmis(b, dt, R, S, g, TR, TS, bmat, eye):
@@ -57,24 +89,9 @@ def elimination_lmis(b, dt, R, S, g, TR, TS, bmat, eye):
     Works on numbers (``bmat=np.block``) and on cvxpy expressions (``bmat=cp.bmat``).
     Returns ``(LR, LS, coupling)``; feasibility is ``LR <= 0, LS <= 0, coupling >= 0``.
     """
-    A, B1, C1, D11 = b["A"], b["B1"], b["C1"], b["D11"]
-    nw, nz, n = B1.shape[1], C1.shape[0], A.shape[0]
-    if dt > 0:
-        MR = bmat([[A @ R @ A.T - R, A @ R @ C1.T, B1],
-                   [C1 @ R @ A.T, C1 @ R @ C1.T - g * eye(nz), D11],
-                   [B1.T, D11.T, -g * eye(nw)]])
-        MS = bmat([[A.T @ S @ A - S, A.T @ S @ B1, C1.T],
-                   [B1.T @ S @ A, B1.T @ S @ B1 - g * eye(nw), D11.T],
-                   [C1, D11, -g * eye(nz)]])
-    else:
-        MR = bmat([[A @ R + R @ A.T, R @ C1.T, B1],
-                   [C1 @ R, -g * eye(nz), D11],
-                   [B1.T, D11.T, -g * eye(nw)]])
-        MS = bmat([[A.T @ S + S @ A, S @ B1, C1.T],
-                   [B1.T @ S, -g * eye(nw), D11.T],
-                   [C1, D11, -g * eye(nz)]])
+    n = b["A"].shape[0]
     coupling = bmat([[R, eye(n)], [eye(n), S]])
-    return TR.T @ MR @ TR, TS.T @ MS @ TS, coupling
+    return _lmi_R(b, dt, R, g, TR, bmat, eye), _lmi_S(b, dt, S, g, TS, bmat, eye), coupling
 
 
 def solve_elimination(b, dt, settings):
@@ -114,3 +131,4 @@ def solve_elimination(b, dt, settings):
     LRv, LSv, Cv = elimination_lmis(b, dt, Rv, Sv, gv, TR, TS, np.block, np.eye)
     margins = dict(elimination_R=min_eig(-LRv), elimination_S=min_eig(-LSv), coupling_RS=min_eig(Cv))
     return gv, Rv, Sv, info, margins
+

@@ -11,6 +11,7 @@ from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverE
 from .._result import HinfResult, verify_controller
 from .._settings import DEFAULT_SETTINGS, Settings
 from ._change_of_variables import solve_change_of_variables
+from ._decoupled import solve_decoupled
 from ._elimination import solve_elimination
 from ._polish import polish_gamma
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
@@ -206,7 +207,13 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        SDP is re-solved once in coordinates that equalize the diagonals of R and S when
        the first solve is badly scaled or not ``optimal`` (:mod:`lmihinf.lmi._scaling`).
     2. The controller: the Scherer-Gahinet-Chilali (1997) change-of-variables LMI at
-       ``gamma_design``, solved for its most interior point in variables normalized by
+       ``gamma_design``. In continuous time (``Settings.lmi_controller_step="auto"``)
+       first with ``D_hat = 0`` and ``A_hat`` eliminated by a Schur complement, which
+       leaves a state-feedback block in ``(Y, C_hat)`` and a filter block in
+       ``(X, B_hat)`` of size ``n + nw + nz`` each, coupled only by
+       ``[[Y, I], [I, X]] > 0`` (:mod:`lmihinf.lmi._decoupled`; exact, and feasible
+       whenever ``gamma_design > gamma_opt``); if that gives no verified controller, the
+       full LMI at the same backoff. Either is solved for its most interior point in variables normalized by
        the elimination certificates (``Y = Lr Yt Lr^T``, ``X = Ls Xt Ls^T`` with
        ``R = Lr Lr^T``, ``S = Ls Ls^T``; the margin is relative to them). The LMI's X, Y
        have eigenvalues spread over ~1e6 on random 12..24-state plants, so an absolute
@@ -299,6 +306,10 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     backoffs = [settings.lmi_backoff * f for f in _BACKOFF_ESCALATION]
     queue = backoffs[:1 + int(settings.lmi_rescale_passes) + 3]
     retry = False
+    # continuous time: the controller step in three small LMIs first (Notes 2), the full
+    # change-of-variables LMI if that fails (then for good)
+    use_decoupled = dt == 0 and settings.lmi_controller_step == "auto"
+    stats["controller_step"] = "decoupled" if use_decoupled else "change_of_variables"
     for attempt, backoff in enumerate(queue):
         gamma_design = float(gamma) if gamma is not None else \
             (1.0 + backoff) * gamma_opt + (0.0 if polished else backoff * settings.lmi_backoff * unit)
@@ -307,20 +318,30 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             break  # a requested gamma cannot be backed off further
         retry = False
         vals = None
-        ladder = [r * max(2 * n, 1) for r in _RHO_LADDER]
-        for rho in ladder:
+        decoupled = use_decoupled and weights is not None
+        for rho in [r * max(2 * n, 1) for r in _RHO_LADDER]:
             # Bounds of the margin problem (trace(Xt + Yt) <= rho, normalized controller
             # variables <= 10 rho): the margin problem needs a bounded feasible set, and
             # a bound far from the solution's size costs accuracy, so a short ladder.
-            cand, info, cov_margins = solve_change_of_variables(
-                bs, dt, gamma_design * sc.gamma_factor, settings, rho, 10.0 * rho,
-                strictly_proper, weights)
-            stats["solves"].append(dict(phase="change_of_variables", pass_=attempt, status=info.status,
-                                        iterations=info.iterations, build=info.build_time,
+            if decoupled:
+                cand, info, cov_margins = solve_decoupled(
+                    bs, gamma_design * sc.gamma_factor, settings.replace(lmi_eps=settings.lmi_controller_eps),
+                    weights, rho, 10.0 * rho)
+            else:
+                cand, info, cov_margins = solve_change_of_variables(
+                    bs, dt, gamma_design * sc.gamma_factor, settings, rho, 10.0 * rho, strictly_proper, weights)
+            stats["solves"].append(dict(phase="decoupled" if decoupled else "change_of_variables", pass_=attempt,
+                                        status=info.status, iterations=info.iterations, build=info.build_time,
                                         solve=info.solve_time, gamma=gamma_design, bound=rho))
             if info.ok and cand is not None and cand["t"] > 0:
                 vals = cand
                 break
+        if vals is None and decoupled:  # the same backoff again, by the full change of variables
+            use_decoupled, retry = False, True
+            stats["controller_step"] = "change_of_variables"
+            stats["decoupled_failed"] = f"no margin at backoff {backoff:.3g} ({info.status})"
+            queue.insert(attempt + 1, backoff)
+            continue
         if vals is None:
             last_error = SolverError(
                 f"the change-of-variables LMI at gamma={gamma_design:.10g} gave status {info.status!r}"
@@ -372,6 +393,13 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             return HinfResult(K=K, gamma=float(ver.hinf_norm), gamma_opt=gamma_opt, closed_loop=CL,
                               method="lmi", certificate=certificate, verification=ver, stats=stats,
                               plant=P, gamma_design=gamma_design)
+        if decoupled:  # the same backoff again, by the full change of variables
+            use_decoupled, retry = False, True
+            stats["controller_step"] = "change_of_variables"
+            stats["decoupled_failed"] = f"verification failed at backoff {backoff:.3g}: {ver.summary()}"
+            queue.insert(attempt + 1, backoff)
+            last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
+            continue
         last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
         notes.append(f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
         retry = _drop_weights_and_retry(queue, attempt, backoff, can_drop_weights, notes)

@@ -23,14 +23,30 @@ saved < 30 %): the noise steps excite a lightly damped closed-loop beam mode nea
 and the micro joints cross zero velocity, where the smoothed Coulomb law is steepest, many
 times per second -- about 1.8e4 evaluations per simulated second in the default job.
 
-The Jacobian given to the solver only steers its Newton iteration (the accuracy is set by
-the error control): by default the "mechanical" one, exact in the linear controller, the
-stiffness, the input matrix and the friction slopes, with the mass matrix frozen at the
-current configuration -- one mass-matrix evaluation instead of ``2 ndof + 3``
+The Jacobian given to a ``solve_ivp`` method only steers its Newton iteration (the accuracy
+is set by the error control): by default the "mechanical" one, exact in the linear
+controller, the stiffness, the input matrix and the friction slopes, with the mass matrix
+frozen at the current configuration -- one mass-matrix evaluation instead of ``2 ndof + 3``
 right-hand-side evaluations for finite differences (which remain available).
+
+``method="exprb32"`` integrates each segment by the adaptive exponential Rosenbrock scheme
+of :mod:`lmihinf.sim._exponential` (Hochbruck, Ostermann and Schweitzer 2009): the loop is
+linearized at every step with the exact Jacobian and its linear part -- the fast controller
+poles and the beam modes -- propagated by matrix exponentials, so stiffness costs nothing.
+It does not replace LSODA as the default, because on this loop the step size is not set by
+the stiffness but by the nonlinearity (measured, 4 modes, rtol 1e-5, atol 1e-7): about
+5000 steps per simulated second, two thirds of them with a micro joint inside the
+``|dtheta| < 5 eps`` band of the smoothed Coulomb law (the micro joints reverse about 100
+times per second and stick), the rest resolving the quadratic velocity terms of the
+~800 rad/s micro-joint oscillation; at ~0.35 ms per step (one exact Jacobian, two
+exponentials of order ~n, two right-hand sides) that is 1.5x LSODA's wall time at 8x
+smaller error against a rtol-1e-10 reference (see ``benchmarks/sim_speed.py``).
 
 References
 ----------
+M. Hochbruck, A. Ostermann, J. Schweitzer, "Exponential Rosenbrock-type methods", SIAM
+J. Numer. Anal. 47(1):786-803, 2009, doi:10.1137/080717717.
+
 L. Petzold, "Automatic selection of methods for solving stiff and nonstiff systems of
 ordinary differential equations", SIAM J. Sci. Stat. Comput. 4(1):136-148, 1983,
 doi:10.1137/0904010.
@@ -46,12 +62,15 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._errors import LmihinfError
+from ._exponential import exprb32
 from ._progress import Progress
 from ._scenario import paper_initial_state, paper_reference
 
 __all__ = ["simulate", "SimulationResult", "SimulationError"]
 
 _MAX_SEGMENT = 0.1
+_FIRST_STEP = 1e-3    # first trial step of "exprb32" (s); later segments start from the last proposal
+_EXPRB_MAX_STEP = 1e-3  # see simulate's max_step
 
 
 class SimulationError(LmihinfError, RuntimeError):
@@ -80,7 +99,10 @@ class SimulationResult:
         True when the state left the bounded region and the run was stopped early (then
         ``t[-1] < t_final``).
     stats : dict
-        Wall time, number of segments, right-hand-side and Jacobian evaluations, solver.
+        Wall time, number of segments, right-hand-side and Jacobian evaluations, method,
+        Jacobian kind; for "exprb32" also accepted and rejected steps and matrix
+        exponentials (``steps``, ``rejected``, ``nexpm``), for ``solve_ivp`` LU
+        decompositions (``nlu``).
     """
 
     t: np.ndarray
@@ -195,7 +217,7 @@ def _boundaries(t_final, *periods):
 
 def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_reference, noise=None,
              friction=True, dt_out=0.01, method="LSODA", rtol=1e-5, atol=1e-7, max_state=1e3,
-             jacobian="mechanical", progress=None):
+             jacobian=None, max_step=None, progress=None):
     """Simulate the nonlinear manipulator in closed loop with a linear controller.
 
     Parameters
@@ -224,19 +246,29 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     dt_out : float
         Spacing of the output grid (s).
     method : str
-        ``solve_ivp`` method able to handle stiffness ("LSODA", "Radau", "BDF").
+        "LSODA" (default), "Radau" or "BDF" (``solve_ivp``), or "exprb32": the
+        exponential Rosenbrock integrator of :mod:`lmihinf.sim._exponential` (the stiff
+        linear part propagated exactly; needs an exact Jacobian).
     rtol, atol : float
         Integrator tolerances (absolute in rad, rad/s and controller units).
     max_state : float
         The run stops, with ``diverged=True``, when ``max |x|`` (rad, rad/s) exceeds this
         at an output point (checked per segment; segments are at most 0.1 s long).
-    jacobian : {"mechanical", "fd"}
-        The Jacobian given to the implicit method (it only steers the Newton iteration;
-        the accuracy is set by the error control). "mechanical" (default, cheap: one
-        mass-matrix evaluation): the mass matrix frozen at the current configuration,
-        exact stiffness, input and friction slopes (needs the robot's ``mass_matrix``,
-        ``stiffness_matrix`` and a separable ``friction``); "fd": forward differences of
-        ``forward_dynamics`` (batched when the robot supports it).
+    jacobian : {None, "exact", "mechanical", "fd"}
+        The robot's Jacobian. For the ``solve_ivp`` methods it only steers the Newton
+        iteration (the accuracy is set by the error control); default "mechanical"
+        (cheap: one mass-matrix evaluation): the mass matrix frozen at the current
+        configuration, exact stiffness, input and friction slopes (needs the robot's
+        ``mass_matrix``, ``stiffness_matrix`` and a separable ``friction``). For
+        "exprb32" it is part of the scheme and its error estimate, so it must be exact:
+        default "exact" (``robot.jacobian(x, tau, friction=...)``) when the robot has it,
+        else "fd" (forward differences of ``forward_dynamics``, batched when the robot
+        supports it); "mechanical" is refused.
+    max_step : float, optional
+        Largest step (s). Default: none for the ``solve_ivp`` methods, 1e-3 s for
+        "exprb32", whose error estimate samples the right-hand side only at the step's
+        ends and can miss a joint velocity crossing zero and back inside a longer step
+        (measured on the 4-mode manipulator: 1e-4 rad error instead of 1e-6 at rtol 1e-5).
     progress : Progress, optional
         A progress display (``Progress(enabled=False)`` or None: silent).
 
@@ -265,10 +297,20 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     if noise is not None and noise.values.shape[1] != nj:
         raise SimulationError(f"noise: expected {nj} channels, found {noise.values.shape[1]}")
     progress = progress if progress is not None else Progress(enabled=False)
-    if jacobian not in ("mechanical", "fd"):
-        raise SimulationError(f"jacobian: expected 'mechanical' or 'fd', found {jacobian!r}")
+    exponential = method == "exprb32"
+    if jacobian is None:
+        jacobian = ("exact" if callable(getattr(robot, "jacobian", None)) else "fd") if exponential else "mechanical"
+    if jacobian not in ("exact", "mechanical", "fd"):
+        raise SimulationError(f"jacobian: expected 'exact', 'mechanical' or 'fd', found {jacobian!r}")
+    if exponential and jacobian == "mechanical":
+        raise SimulationError("jacobian: 'mechanical' is approximate; method 'exprb32' needs 'exact' or 'fd'")
+    if max_step is None:
+        max_step = _EXPRB_MAX_STEP if exponential else np.inf
+    if not max_step > 0:
+        raise SimulationError(f"max_step: expected a number > 0, found {max_step!r}")
 
     fd = robot.forward_dynamics
+    robot_jacobian = _robot_jacobian(robot, jacobian, friction, x0)
     n_sample = noise.sample_time if noise is not None else None
     # segments end at the noise and controller samples, and at least every 0.1 s: the
     # divergence check runs at segment ends (cheaper than a solver event at every step)
@@ -283,55 +325,11 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     s = np.concatenate([x0, np.zeros(nk)]) if continuous else x0.copy()
     xk = np.zeros(nk)
     tau_held = np.zeros(nj)
-    counts = dict(nfev=0, njev=0, nlu=0, segments=0)
+    counts = dict(nfev=0, njev=0, segments=0)
+    counts.update(dict(steps=0, rejected=0, nexpm=0) if exponential else dict(nlu=0))
+    h_next = min(_FIRST_STEP, max_step, t_final)
     diverged = False
     i_out = 0
-    fd_h = math.sqrt(np.finfo(float).eps)
-
-    batch = jacobian == "fd" and _supports_batch(robot, x0, friction)
-    if jacobian == "mechanical":
-        K_stiff = np.asarray(robot.stiffness_matrix(), float)
-        fr = robot.friction
-
-    def robot_jacobian(x, tau, f0):
-        """Jacobian of forward_dynamics w.r.t. x and tau (see ``jacobian``)."""
-        if jacobian == "mechanical":
-            # d/dx of M^-1 (S tau - K c - F(r)) with M frozen: exact in the stiffness, the
-            # input and the friction slopes, without the dM/dc and Coriolis terms
-            c, r = x[:ndof], x[ndof:]
-            Minv = np.linalg.inv(robot.mass_matrix(c[:nj], c[nj:]))
-            Jx = np.zeros((nr, nr))
-            Jx[:ndof, ndof:] = np.eye(ndof)
-            Jx[ndof:, :ndof] = -Minv @ K_stiff
-            if friction:
-                h = fd_h * np.maximum(1.0, np.abs(r))
-                slope = (fr(r[:nj] + h[:nj], r[nj:] + h[nj:]) - fr(r[:nj], r[nj:])) / h
-                Jx[ndof:, ndof:] = -Minv * slope
-            Ju = np.zeros((nr, nj))
-            Ju[ndof:] = Minv[:, :nj]
-            return Jx, Ju
-        if batch:  # one vectorized call for all nr + nj perturbed points
-            hx = fd_h * np.maximum(1.0, np.abs(x))
-            hu = fd_h * np.maximum(1.0, np.abs(tau))
-            X = np.repeat(x[:, None], nr + nj, axis=1)
-            U = np.repeat(tau[:, None], nr + nj, axis=1)
-            X[np.arange(nr), np.arange(nr)] += hx
-            U[np.arange(nj), nr + np.arange(nj)] += hu
-            F = (fd(X, U, friction=friction) - f0[:, None]) / np.concatenate([hx, hu])
-            return F[:, :nr], F[:, nr:]
-        Jx = np.empty((nr, nr))
-        for j in range(nr):
-            h = fd_h * max(1.0, abs(x[j]))
-            xp = x.copy()
-            xp[j] += h
-            Jx[:, j] = (fd(xp, tau, friction=friction) - f0) / h
-        Ju = np.empty((nr, nj))
-        for j in range(nj):
-            h = fd_h * max(1.0, abs(tau[j]))
-            tp = tau.copy()
-            tp[j] += h
-            Ju[:, j] = (fd(x, tp, friction=friction) - f0) / h
-        return Jx, Ju
 
     for a, b in zip(bounds[:-1], bounds[1:]):
         n_now = noise(a) if noise is not None else zero_noise
@@ -342,18 +340,26 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
                 tau = Ck @ xc + Dk @ e
                 return np.concatenate([fd(x, tau, friction=friction), Ak @ xc + Bk @ e])
 
-            def jac(t, z, n_now=n_now):
+            def jac_parts(t, z, n_now=n_now):
+                """(J, dF/de) of the closed loop (dF/de: the input through y = e)."""
                 x, xc = z[:nr], z[nr:]
                 e = reference(t) - x[:nj] - n_now
-                tau = Ck @ xc + Dk @ e
-                Jx, Ju = robot_jacobian(x, tau, fd(x, tau, friction=friction))
+                Jx, Ju = robot_jacobian(x, Ck @ xc + Dk @ e)
+                Fe = np.vstack([Ju @ Dk, Bk])
                 J = np.zeros((nr + nk, nr + nk))
                 J[:nr, :nr] = Jx
-                J[:nr, :nj] -= Ju @ Dk          # d tau / d theta = -Dk
+                J[:, :nj] -= Fe                  # d e / d theta = -I
                 J[:nr, nr:] = Ju @ Ck
-                J[nr:, :nj] = -Bk
                 J[nr:, nr:] = Ak
-                return J
+                return J, Fe
+
+            def jac(t, z):
+                return jac_parts(t, z)[0]
+
+            def jac_tv(t, z):
+                J, Fe = jac_parts(t, z)
+                dt_ref = 1e-6 * max(1.0, abs(t))
+                return J, Fe @ ((reference(t + dt_ref) - reference(t - dt_ref)) / (2 * dt_ref))
         else:
             if abs(a / kdt - round(a / kdt)) < 1e-6:  # a controller sample instant
                 e = reference(a) - s[:nj] - n_now
@@ -364,7 +370,10 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
                 return fd(z, tau, friction=friction)
 
             def jac(t, z, tau=tau_held):
-                return robot_jacobian(z, tau, fd(z, tau, friction=friction))[0]
+                return robot_jacobian(z, tau)[0]
+
+            def jac_tv(t, z):
+                return jac(t, z), np.zeros(nr)
 
         last = b >= t_final
         j0 = i_out
@@ -374,11 +383,19 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         t_eval = t_pts if (t_pts.size and abs(t_pts[-1] - b) <= 1e-12 * max(1.0, b)) \
             else np.append(t_pts, b)
         t_eval = np.clip(t_eval, a, b)
-        sol = solve_ivp(rhs, (a, b), s, method=method, t_eval=t_eval, jac=jac, rtol=rtol, atol=atol)
+        if exponential:
+            sol = exprb32(rhs, jac_tv, (a, b), s, t_eval, rtol=rtol, atol=atol, h0=h_next,
+                          h_max=max_step)
+            h_next = sol.h_next
+            for k in ("steps", "rejected", "nexpm"):
+                counts[k] += getattr(sol, k)
+        else:
+            sol = solve_ivp(rhs, (a, b), s, method=method, t_eval=t_eval, jac=jac, rtol=rtol, atol=atol,
+                            max_step=max_step)
+            counts["nlu"] += sol.nlu
         counts["segments"] += 1
         counts["nfev"] += sol.nfev
         counts["njev"] += sol.njev
-        counts["nlu"] += sol.nlu
         inside = np.all(np.isfinite(sol.y), axis=0) & (np.max(np.abs(sol.y[:nr]), axis=0, initial=0.0) <= max_state)
         if not np.all(inside):
             # the state left the bounded region (the solver may also have given up on the
@@ -411,13 +428,71 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     X = X_out[:n_done]
     ref = reference(t).T if n_done else np.zeros((0, nj))
     nz = noise(t).T if (noise is not None and n_done) else np.zeros((n_done, nj))
-    stats = dict(counts, method=method, rtol=rtol, atol=atol, wall_time=time.perf_counter() - t_wall,
+    stats = dict(counts, method=method, jacobian=jacobian, rtol=rtol, atol=atol, wall_time=time.perf_counter() - t_wall,
                  simulated_time=float(t[-1]) if n_done else 0.0, n_modes=nm,
                  controller="continuous" if continuous else f"discrete, dt={kdt:g}")
     return SimulationResult(t=t, theta=X[:, :nj], q=X[:, nj:ndof], dtheta=X[:, ndof:ndof + nj],
                             dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=tau_out[:n_done],
                             diverged=diverged, stats=stats)
 
+
+def _robot_jacobian(robot, kind, friction, x0):
+    """``jacobian(x, tau) -> (Jx, Ju)`` of ``robot.forward_dynamics`` (see :func:`simulate`)."""
+    nj, ndof = int(robot.n_joints), int(robot.n_joints) + int(robot.n_modes)
+    nr = 2 * ndof
+    fd = robot.forward_dynamics
+    fd_h = math.sqrt(np.finfo(float).eps)
+    if kind == "exact":
+        return lambda x, tau: robot.jacobian(x, tau, friction=friction)
+    if kind == "mechanical":
+        K_stiff = np.asarray(robot.stiffness_matrix(), float)
+        fr = robot.friction
+
+        def mechanical(x, tau):
+            # d/dx of M^-1 (S tau - K c - F(r)) with M frozen: exact in the stiffness, the
+            # input and the friction slopes, without the dM/dc and Coriolis terms
+            c, r = x[:ndof], x[ndof:]
+            Minv = np.linalg.inv(robot.mass_matrix(c[:nj], c[nj:]))
+            Jx = np.zeros((nr, nr))
+            Jx[:ndof, ndof:] = np.eye(ndof)
+            Jx[ndof:, :ndof] = -Minv @ K_stiff
+            if friction:
+                h = fd_h * np.maximum(1.0, np.abs(r))
+                slope = (fr(r[:nj] + h[:nj], r[nj:] + h[nj:]) - fr(r[:nj], r[nj:])) / h
+                Jx[ndof:, ndof:] = -Minv * slope
+            Ju = np.zeros((nr, nj))
+            Ju[ndof:] = Minv[:, :nj]
+            return Jx, Ju
+        return mechanical
+    if _supports_batch(robot, x0, friction):
+        def batched(x, tau):  # one vectorized call for the nominal and all nr + nj perturbed points
+            hx = fd_h * np.maximum(1.0, np.abs(x))
+            hu = fd_h * np.maximum(1.0, np.abs(tau))
+            X = np.repeat(x[:, None], nr + nj + 1, axis=1)
+            U = np.repeat(tau[:, None], nr + nj + 1, axis=1)
+            X[np.arange(nr), np.arange(nr)] += hx
+            U[np.arange(nj), nr + np.arange(nj)] += hu
+            F = fd(X, U, friction=friction)
+            F = (F[:, :-1] - F[:, -1:]) / np.concatenate([hx, hu])
+            return F[:, :nr], F[:, nr:]
+        return batched
+
+    def forward_differences(x, tau):
+        f0 = fd(x, tau, friction=friction)
+        Jx = np.empty((nr, nr))
+        for j in range(nr):
+            h = fd_h * max(1.0, abs(x[j]))
+            xp = x.copy()
+            xp[j] += h
+            Jx[:, j] = (fd(xp, tau, friction=friction) - f0) / h
+        Ju = np.empty((nr, nj))
+        for j in range(nj):
+            h = fd_h * max(1.0, abs(tau[j]))
+            tp = tau.copy()
+            tp[j] += h
+            Ju[:, j] = (fd(x, tp, friction=friction) - f0) / h
+        return Jx, Ju
+    return forward_differences
 
 
 def _supports_batch(robot, x, friction):
