@@ -252,3 +252,22 @@ def test_renderer_scaling_and_manipulator_sections(tmp_path):
     assert "| 8 | 0.5 |  | timeout (20) |" in section
     assert "| derivation_cold | ok | 2.5 | 210 |" in section
     assert "2026-01-03" in section and "2026-01-04" in section
+
+
+@pytest.mark.parametrize("name", ["NN5", "NN7"])
+def test_lmi_recovers_from_either_null_space_basis_failing(name):
+    """COMPleib NN7: Clarabel returns no iterate with the sparse null-space bases; NN5 did with
+    the orthonormal ones. The elimination SDP falls back from the first to the second."""
+    import warnings
+
+    import lmihinf
+
+    P = _compleib.load(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+        r = lmihinf.hinfsyn(P, method="lmi")
+    assert r.verification.passed
+    bases = [s.get("basis") for s in r.stats["solves"] if s["phase"] == "elimination"]
+    assert bases[0] == "sparse"
+    if r.stats["solves"][0]["status"] == "solver_error":  # NN7 with Clarabel 0.11
+        assert bases[1] == "orthonormal"

@@ -339,21 +339,26 @@ def test_property_returned_controllers_are_verified(n, nw, nu, seed, discrete):
     assert res.gamma >= riccati_gamma(P) * (1 - 1e-7)
 
 
+@pytest.mark.parametrize("sparse", [False, True])
 @pytest.mark.parametrize("shape, rank", [((2, 9), 2), ((3, 7), 2), ((1, 5), 1), ((4, 4), 4), ((3, 6), 0)])
-def test_sparse_null_basis_spans_the_null_space_with_unit_rows(shape, rank):
-    from lmihinf.lmi._linalg import sparse_null_basis
+def test_null_basis_spans_the_null_space(shape, rank, sparse):
+    from lmihinf.lmi._linalg import null_basis
 
     rng = np.random.default_rng(7)
     rows, cols = shape
     M = rng.standard_normal((rows, rank)) @ rng.standard_normal((rank, cols)) if rank else np.zeros(shape)
-    N = sparse_null_basis(M, 1e-10)
+    N = null_basis(M, 1e-10, sparse=sparse)
     assert N.shape == (cols, cols - rank)
     np.testing.assert_allclose(M @ N, 0.0, atol=1e-12 * max(1.0, np.abs(M).max()))
-    if N.shape[1]:
-        assert np.linalg.matrix_rank(N) == cols - rank
+    if not N.shape[1]:
+        return
+    assert np.linalg.matrix_rank(N) == cols - rank
+    if sparse:
         # all but `rank` rows are unit vectors: the sparsity the SDP's KKT system relies on
         unit = [i for i in range(cols) if np.count_nonzero(N[i]) == 1 and np.abs(N[i]).max() == 1.0]
         assert len(unit) >= cols - rank
+    else:
+        np.testing.assert_allclose(N.T @ N, np.eye(cols - rank), atol=1e-12)
 
 
 @pytest.mark.parametrize("name", ["sb10fd", "random8", "singular6"])

@@ -37,17 +37,17 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
-from ._linalg import min_eig, sparse_null_basis
+from ._linalg import min_eig, null_basis
 from ._solve import solve
 
 __all__ = ["elimination_lmis", "solve_elimination"]
 
 
-def _projections(b, rank_rtol):
+def _projections(b, rank_rtol, sparse=True):
     # any basis of the null spaces will do (a congruence); the sparse one keeps the
     # affine maps R -> LR, S -> LS sparse for the solver's KKT factorization
-    NR = sparse_null_basis(np.hstack([b["B2"].T, b["D12"].T]), rank_rtol)
-    NS = sparse_null_basis(np.hstack([b["C2"], b["D21"]]), rank_rtol)
+    NR = null_basis(np.hstack([b["B2"].T, b["D12"].T]), rank_rtol, sparse)
+    NS = null_basis(np.hstack([b["C2"], b["D21"]]), rank_rtol, sparse)
     TR = sla.block_diag(NR, np.eye(b["B1"].shape[1]))
     TS = sla.block_diag(NS, np.eye(b["C1"].shape[0]))
     return TR, TS
@@ -94,7 +94,7 @@ def elimination_lmis(b, dt, R, S, g, TR, TS, bmat, eye):
     return _lmi_R(b, dt, R, g, TR, bmat, eye), _lmi_S(b, dt, S, g, TS, bmat, eye), coupling
 
 
-def solve_elimination(b, dt, settings):
+def solve_elimination(b, dt, settings, sparse=True):
     """min gamma subject to (4.18)-(4.20) on scaled plant blocks ``b`` (D22 ignored).
 
     Parameters
@@ -103,6 +103,9 @@ def solve_elimination(b, dt, settings):
         Scaled plant blocks.
     dt : float
     settings : lmihinf.Settings
+    sparse : bool
+        Null-space bases with an identity block (faster) or orthonormal ones (see
+        :func:`lmihinf.lmi._linalg.null_basis`).
 
     Returns
     -------
@@ -114,7 +117,7 @@ def solve_elimination(b, dt, settings):
     """
     t0 = time.perf_counter()
     n = b["A"].shape[0]
-    TR, TS = _projections(b, settings.rank_rtol)
+    TR, TS = _projections(b, settings.rank_rtol, sparse)
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()

@@ -87,12 +87,23 @@ def _solve_gamma_opt(b0, dt, settings, stats):
     sc = initial_scaling(b0, dt)
     bs = sc.apply(b0)
     accepted = None
+    sparse = True
     for k in range(1 + int(settings.lmi_rescale_passes)):
-        gs, Rs, Ss, info, margins = solve_elimination(bs, dt, settings)
+        gs, Rs, Ss, info, margins = solve_elimination(bs, dt, settings, sparse)
         stats["solves"].append(dict(phase="elimination", pass_=k, status=info.status,
                                     iterations=info.iterations, build=info.build_time,
-                                    solve=info.solve_time,
+                                    solve=info.solve_time, basis="sparse" if sparse else "orthonormal",
                                     gamma=None if gs is None else gs / sc.gamma_factor))
+        if Rs is None and sparse:
+            # Clarabel gave no iterate with the sparse null-space bases: the same problem
+            # with orthonormal ones (measured on COMPleib: NN7 fails with the sparse bases
+            # and NN5 with the orthonormal ones, each solved by the other)
+            sparse = False
+            gs, Rs, Ss, info, margins = solve_elimination(bs, dt, settings, sparse)
+            stats["solves"].append(dict(phase="elimination", pass_=k, status=info.status,
+                                        iterations=info.iterations, build=info.build_time,
+                                        solve=info.solve_time, basis="orthonormal",
+                                        gamma=None if gs is None else gs / sc.gamma_factor))
         if Rs is not None and (accepted is None or info.ok or not accepted[6].ok):
             accepted = (gs, Rs, Ss, sc, bs, margins, info)
             # A converged polish makes gamma_opt accurate whatever the SDP's status: a
