@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields, replace as _replace
 
 __all__ = ["Settings", "DEFAULT_SETTINGS"]
 
-_CHOICES = {"lmi_controller_step": ("auto", "change_of_variables")}
+_CHOICES = {"lmi_controller_step": ("auto", "decoupled", "change_of_variables")}
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,7 @@ class Settings:
         gamma accuracy.
     lmi_controller_eps : float
         Clarabel's tolerances for the margin problem of the decoupled controller step
-        (``lmi_controller_step="auto"``): its solution need only be strictly feasible, and
+        (see ``lmi_controller_step``): its solution need only be strictly feasible, and
         it is checked afterwards (margin of the full change-of-variables LMI, then the
         independent verification of the controller). Measured on the random 48-state
         plant of ``benchmarks/lmi_speed.py``: at 1e-8 the first solve ended
@@ -72,15 +72,20 @@ class Settings:
     lmi_rescale_passes : int
         How many re-scaled re-solves the LMI method may do when the solver reports an
         inaccurate solution or the result fails verification.
-    lmi_controller_step : {"auto", "change_of_variables"}
-        The controller LMI of the LMI method. ``"auto"``: in continuous time, first the
-        change-of-variables LMI with ``A_hat`` eliminated (two ``(n + nw + nz)``-square
+    lmi_controller_step : {"auto", "decoupled", "change_of_variables"}
+        The controller LMI of the LMI method. ``"decoupled"``: in continuous time, first
+        the change-of-variables LMI with ``A_hat`` eliminated (two ``(n + nw + nz)``-square
         blocks instead of one ``(2n + nw + nz)``-square one, ``D_K = 0``; see
         ``lmihinf.lmi._decoupled``), then, if it gives no verified controller, the full
         change-of-variables LMI; in discrete time the full one.
-        ``"change_of_variables"``: always the full one. Measured on the random plants of
-        ``benchmarks/lmi_speed.py`` (2 unstable modes): the controller step took 3.2 s
-        instead of 8.7 s at n = 24 and 12.5 s instead of 61 s at n = 36 (separate runs).
+        ``"change_of_variables"``: always the full one. ``"auto"`` (default): decoupled
+        when its estimated cost per iteration is under half the full one's (sum over the
+        blocks of (size)^6; e.g. always for nw + nz <= n, never for the paper's plant). Measured on the
+        random plants of ``benchmarks/lmi_speed.py`` (2 unstable modes, nw = nz = 3): the
+        controller step took 3.2 s instead of 8.7 s at n = 24 and 12.5 s instead of 61 s
+        at n = 36 (separate runs); on the paper's 6-state plant (nw = nz = 16) it is no
+        faster (1.6 s against 2.0 s) and, with the paper's unit weights, finds no margin
+        at backoff 5e-3 (the full LMI does at 2e-2).
     riccati_gamma_rtol : float
         Relative width of the final gamma bracket of the Riccati gamma-iteration.
     riccati_gamma_atol : float

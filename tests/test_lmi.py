@@ -139,7 +139,9 @@ def test_first_controller_solve_within_two_backoffs(name):
         warnings.filterwarnings("ignore", message=".*polish gives", category=lmihinf.NumericalWarning)
         res = lmihinf.hinfsyn(P, method="lmi")
     steps = [s["phase"] for s in res.stats["solves"] if s["phase"] in ("decoupled", "change_of_variables")]
-    assert steps == (["decoupled", "change_of_variables"] if name == "sp211" else ["decoupled"]), steps
+    expected = {"sb10fd": ["decoupled"], "random8": ["decoupled"],
+                "sp211": ["decoupled", "change_of_variables"]}[name]
+    assert steps == expected, steps
     assert_verified(res, P)
 
 
@@ -368,16 +370,16 @@ def test_decoupled_and_full_controller_steps_agree(name):
          "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),
          "singular6": lambda: examples.random_plant(6, 3, 2, 3, 2, rng=np.random.default_rng(2), regular=False)}[name]()
     out = {}
-    for step in ("auto", "change_of_variables"):
+    for step in ("decoupled", "change_of_variables"):
         s = lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step=step)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", lmihinf.NumericalWarning)
             out[step] = lmihinf.hinfsyn(P, method="lmi", settings=s)
         assert_verified(out[step], P)
-    assert out["auto"].stats["controller_step"] == "decoupled"
+    assert out["decoupled"].stats["controller_step"] == "decoupled"
     assert out["change_of_variables"].stats["controller_step"] == "change_of_variables"
-    np.testing.assert_array_equal(out["auto"].K.D, 0.0)
-    np.testing.assert_allclose(out["auto"].gamma_opt, out["change_of_variables"].gamma_opt, rtol=1e-12)
+    np.testing.assert_array_equal(out["decoupled"].K.D, 0.0)
+    np.testing.assert_allclose(out["decoupled"].gamma_opt, out["change_of_variables"].gamma_opt, rtol=1e-12)
     for r in out.values():  # the full change-of-variables LMI holds at both solutions
         assert r.verification.lmi_margins["cov_main"] > 0
 
@@ -385,3 +387,10 @@ def test_decoupled_and_full_controller_steps_agree(name):
 def test_settings_reject_unknown_controller_step():
     with pytest.raises(ValueError, match="lmi_controller_step"):
         lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step="fast")
+
+
+def test_auto_controller_step_picks_decoupled_when_it_pays():
+    from lmihinf.lmi._synthesize import _decoupled_pays
+
+    assert _decoupled_pays(36, 3, 3) and _decoupled_pays(6, 3, 3) and _decoupled_pays(21, 21, 21)
+    assert not _decoupled_pays(6, 16, 16)  # the paper's plant

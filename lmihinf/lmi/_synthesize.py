@@ -151,6 +151,19 @@ def _polished(b0, dt, gamma_sdp, settings, stats, notes):
     return float(pol.gamma)
 
 
+def _decoupled_pays(n, nw, nz):
+    """Whether the decoupled controller step is expected at under half the full one's cost.
+
+    Clarabel's work per iteration grows like the sum over the PSD blocks of (block size)^6
+    (the dense factorization of each block's ``d (d + 1) / 2`` entries): two
+    ``n + nw + nz`` blocks and the ``2n`` coupling against one ``2n + nw + nz`` block and
+    the coupling. Measured ratio 0.2 at n = 36, nw = nz = 3 (estimate 0.42); on the paper's
+    6-state plant (nw = nz = 16, estimate 0.82) the decoupled step is no faster.
+    """
+    coupling = (2 * n) ** 6
+    return 2 * (n + nw + nz) ** 6 + coupling < 0.5 * ((2 * n + nw + nz) ** 6 + coupling)
+
+
 def _drop_weights_and_retry(queue, attempt, backoff, allowed, notes):
     """Schedule the same backoff again, without the R/S normalisation, if allowed."""
     if not allowed:
@@ -218,8 +231,8 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        SDP is re-solved once in coordinates that equalize the diagonals of R and S when
        the first solve is badly scaled or not ``optimal`` (:mod:`lmihinf.lmi._scaling`).
     2. The controller: the Scherer-Gahinet-Chilali (1997) change-of-variables LMI at
-       ``gamma_design``. In continuous time (``Settings.lmi_controller_step="auto"``)
-       first with ``D_hat = 0`` and ``A_hat`` eliminated by a Schur complement, which
+       ``gamma_design``. In continuous time (``Settings.lmi_controller_step``: by default
+       when that is expected at under half the cost, see ``_decoupled_pays``) first with ``D_hat = 0`` and ``A_hat`` eliminated by a Schur complement, which
        leaves a state-feedback block in ``(Y, C_hat)`` and a filter block in
        ``(X, B_hat)`` of size ``n + nw + nz`` each, coupled only by
        ``[[Y, I], [I, X]] > 0`` (:mod:`lmihinf.lmi._decoupled`; exact, and feasible
@@ -319,7 +332,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     retry = False
     # continuous time: the controller step in three small LMIs first (Notes 2), the full
     # change-of-variables LMI if that fails (then for good)
-    use_decoupled = dt == 0 and settings.lmi_controller_step == "auto"
+    step = settings.lmi_controller_step
+    use_decoupled = dt == 0 and (step == "decoupled" or (
+        step == "auto" and _decoupled_pays(n, bs["B1"].shape[1], bs["C1"].shape[0])))
     stats["controller_step"] = "decoupled" if use_decoupled else "change_of_variables"
     for attempt, backoff in enumerate(queue):
         gamma_design = float(gamma) if gamma is not None else \
