@@ -477,21 +477,20 @@ def _robot_jacobian(robot, kind, friction, x0):
             return F[:, :nr], F[:, nr:]
         return batched
 
+    def columns(f, v, f0):
+        """Forward differences of f at v, one column per entry of v."""
+        J = np.empty((f0.size, v.size))
+        for j in range(v.size):
+            h = fd_h * max(1.0, abs(v[j]))
+            vp = v.copy()
+            vp[j] += h
+            J[:, j] = (f(vp) - f0) / h
+        return J
+
     def forward_differences(x, tau):
         f0 = fd(x, tau, friction=friction)
-        Jx = np.empty((nr, nr))
-        for j in range(nr):
-            h = fd_h * max(1.0, abs(x[j]))
-            xp = x.copy()
-            xp[j] += h
-            Jx[:, j] = (fd(xp, tau, friction=friction) - f0) / h
-        Ju = np.empty((nr, nj))
-        for j in range(nj):
-            h = fd_h * max(1.0, abs(tau[j]))
-            tp = tau.copy()
-            tp[j] += h
-            Ju[:, j] = (fd(x, tp, friction=friction) - f0) / h
-        return Jx, Ju
+        return (columns(lambda xp: fd(xp, tau, friction=friction), x, f0),
+                columns(lambda tp: fd(x, tp, friction=friction), tau, f0))
     return forward_differences
 
 
