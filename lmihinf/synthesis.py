@@ -74,6 +74,10 @@ def hinfsyn(P, nmeas=None, ncon=None, *, method="lmi", gamma=None, settings=None
         raise DimensionError(f"settings: expected a lmihinf.Settings, found {type(settings).__name__}")
     if gamma is not None and (not isinstance(gamma, numbers.Real) or not gamma > 0 or gamma == float("inf")):
         raise DimensionError(f"gamma: expected None or a finite number > 0, found {gamma!r}")
+    if P.nx == 0:
+        # a static plant: no Lyapunov matrix, and neither method's formulas apply
+        raise DimensionError("A: synthesis needs at least one state, found a static plant (A is 0 x 0); "
+                             "for a static problem use a 1-state plant with a stable unobservable mode")
     if method == "lmi":
         from .lmi import synthesize
     elif method == "riccati":

@@ -394,3 +394,11 @@ def test_auto_controller_step_picks_decoupled_when_it_pays():
 
     assert _decoupled_pays(36, 3, 3) and _decoupled_pays(6, 3, 3) and _decoupled_pays(21, 21, 21)
     assert not _decoupled_pays(6, 16, 16)  # the paper's plant
+
+
+@pytest.mark.parametrize("method", ["lmi", "riccati"])
+def test_static_plant_is_refused_with_a_named_error(method):
+    P = lmihinf.GeneralizedPlant(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((0, 1)), np.zeros((1, 0)),
+                                 np.zeros((1, 0)), [[0.5]], [[1.0]], [[1.0]], [[0.0]])
+    with pytest.raises(lmihinf.DimensionError, match="A: synthesis needs at least one state"):
+        lmihinf.hinfsyn(P, method=method)

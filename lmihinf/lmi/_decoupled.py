@@ -2,8 +2,9 @@ r"""The continuous-time controller LMI with ``A_hat`` eliminated: two small bloc
 
 The change-of-variables LMI of Scherer, Gahinet and Chilali (1997, Sec. IV-A; see
 :mod:`lmihinf.lmi._change_of_variables`) has a ``(2n + nw + nz)``-square block and
-``2 n^2`` more unknowns than the elimination SDP; Clarabel's cost per iteration grows with
-the cube of the size of its blocks (measured on a random 36-state plant: 3.8 s per
+``2 n^2`` more unknowns than the elimination SDP; Clarabel's cost per iteration grows like
+the sixth power of the size of its blocks (the dense factorization of their
+``d (d + 1) / 2`` entries; measured on a random 36-state plant: 3.8 s per
 iteration, against 0.8 s for the elimination SDP of the same plant). With
 ``D_hat = 0`` it splits exactly. A Schur complement on its last two block rows, with
 ``Q = [[-gamma I, D11^T], [D11, -gamma I]]``, shows that ``A_hat`` only enters the (2,1)

@@ -252,7 +252,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        ``lmi_backoff`` (``lmi_rescale_passes + 3`` levels in all; never above a
        requested ``gamma``), each with a short ladder of variable bounds. Every
        recovery is reported in a :class:`NumericalWarning` and in
-       ``verification.notes``; ``stats["gamma_opt_status"]`` says whether
+       ``verification.notes`` (the decoupled step giving way to the full LMI is the
+       designed order, not a recovery: it is recorded in ``stats["controller_step"]``
+       and ``stats["decoupled_failed"]``); ``stats["gamma_opt_status"]`` says whether
        ``gamma_opt`` comes from a solve with status ``optimal``.
 
     4. Polish (:mod:`lmihinf.lmi._polish`): the elimination SDP is degenerate at its
@@ -344,7 +346,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             break  # a requested gamma cannot be backed off further
         retry = False
         vals = None
-        decoupled = use_decoupled and weights is not None
+        decoupled = use_decoupled
         for rho in [r * max(2 * n, 1) for r in _RHO_LADDER]:
             # Bounds of the margin problem (trace(Xt + Yt) <= rho, normalized controller
             # variables <= 10 rho): the margin problem needs a bounded feasible set, and
@@ -359,7 +361,11 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             stats["solves"].append(dict(phase="decoupled" if decoupled else "change_of_variables", pass_=attempt,
                                         status=info.status, iterations=info.iterations, build=info.build_time,
                                         solve=info.solve_time, gamma=gamma_design, bound=rho))
-            if info.ok and cand is not None and cand["t"] > 0:
+            # the decoupled solution is also checked on the full change-of-variables LMI
+            # (it was solved at the looser lmi_controller_eps)
+            full_ok = not decoupled or (cov_margins.get("cov_main", -1.0) > 0
+                                        and cov_margins.get("cov_coupling", -1.0) > 0)
+            if info.ok and cand is not None and cand["t"] > 0 and full_ok:
                 vals = cand
                 break
         if vals is None and decoupled:  # the same backoff again, by the full change of variables
