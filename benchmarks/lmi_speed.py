@@ -1,7 +1,11 @@
 """Time the LMI synthesis phases on random plants (issue 3 speed targets).
 
 Usage: ``python benchmarks/lmi_speed.py [--sizes 6 12 24 36 48] [--seed 0] [--timeout 900]
-[--out benchmarks/results/lmi_speed.json]``
+[--controller-step auto] [--out benchmarks/results/lmi_speed.json]``; the two controller
+steps compared in one run (``benchmarks/results/lmi_controller_step.json``)::
+
+    python benchmarks/lmi_speed.py --sizes 24 36 --controller-step decoupled change_of_variables \
+        --out benchmarks/results/lmi_controller_step.json
 
 Per plant (each in a child process killed after ``--timeout`` s): cvxpy build/compile
 time (all solves), Clarabel solve time, the Riccati-boundary polish, reconstruction,
@@ -31,14 +35,15 @@ import lmihinf  # noqa: E402
 from lmihinf import examples  # noqa: E402
 
 
-def _task(n, seed, n_unstable):
+def _task(n, seed, n_unstable, controller_step):
     P = examples.random_plant(n, 3, 2, 3, 2, rng=np.random.default_rng(seed),
                               n_unstable=None if n_unstable < 0 else n_unstable)
+    settings = lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step=controller_step)
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            r = lmihinf.hinfsyn(P, method="lmi")
+            r = lmihinf.hinfsyn(P, method="lmi", settings=settings)
     except lmihinf.LmihinfError as exc:
         return dict(n=n, error=f"{type(exc).__name__}: {exc}"[:200], total=time.perf_counter() - t0)
     total = time.perf_counter() - t0
@@ -54,7 +59,10 @@ def _task(n, seed, n_unstable):
                seconds_per_iteration=first["solve"] / max(first["iterations"], 1),
                verified=r.verification.passed, gamma_opt=r.gamma_opt, gamma_opt_sdp=s["gamma_opt_sdp"],
                polish_status=s["polish"], gamma=r.gamma, gamma_over_gamma_opt_minus_1=r.gamma / r.gamma_opt - 1,
-               warnings=[str(w.message)[:160] for w in caught][:4])
+               warnings=[str(w.message)[:160] for w in caught][:4],
+               requested_step=controller_step, controller_step=s["controller_step"],
+               controller_step_seconds=sum(x["solve"] + x["build"] for x in s["solves"]
+                                           if x["phase"] in ("decoupled", "change_of_variables")))
     try:
         from lmihinf.riccati import synthesize as riccati
 
@@ -70,6 +78,9 @@ def main():
     ap.add_argument("--sizes", type=int, nargs="+", default=[6, 12, 24, 36, 48])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n-unstable", type=int, default=2, help="unstable modes per plant (-1: half, unshifted)")
+    ap.add_argument("--controller-step", nargs="+", default=["auto"],
+                    choices=("auto", "decoupled", "change_of_variables"),
+                    help="Settings.lmi_controller_step values, each run on every size (default auto)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "lmi_speed.json"))
     a = ap.parse_args()
@@ -77,18 +88,18 @@ def main():
     print("| n | total s | build s | Clarabel s | polish s | s/iter | cvxpy share | solves | verified | "
           "gap SDP | gap polished |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for n in a.sizes:
-        out = run(_task, (n, a.seed, a.n_unstable), timeout=a.timeout)
+    for n, step in ((n, step) for n in a.sizes for step in a.controller_step):
+        out = run(_task, (n, a.seed, a.n_unstable, step), timeout=a.timeout)
         r = out.get("value") if out["status"] == "ok" else None
         if not isinstance(r, dict):
-            r = dict(n=n, error=f"{out['status']}: {out.get('error_class')}: {out.get('error_message')}"[:200],
+            r = dict(n=n, requested_step=step, error=f"{out['status']}: {out.get('error_class')}: {out.get('error_message')}"[:200],
                      total=out.get("wall"))
         rows.append(r)
         if "error" in r:
             print(f"| {n} | {r.get('total') or float('nan'):.1f} | - | - | - | - | - | - | no | {r['error']} | |",
                   flush=True)
             continue
-        print(f"| {n} | {r['total']:.1f} | {r['build']:.2f} | {r['solve']:.1f} | {r['polish']:.3f} | "
+        print(f"| {n} {step[:4]} | {r['total']:.1f} | {r['build']:.2f} | {r['solve']:.1f} | {r['polish']:.3f} | "
               f"{r['seconds_per_iteration']:.3f} | {r['cvxpy_share']:.0%} | {r['solves']} | {r['verified']} | "
               f"{r.get('gap_sdp', float('nan')):.1e} | {r.get('gap', float('nan')):.1e} |", flush=True)
         write_json(a.out, dict(machine=machine_info(), date=utc_now(), config=vars(a), rows=rows,
@@ -109,6 +120,7 @@ def _summary(rows):
         worst_gap_sdp=max((r["gap_sdp"] for r in ok if "gap_sdp" in r), default=None),
         total_seconds={str(r["n"]): r["total"] for r in ok},
         seconds_per_iteration={str(r["n"]): r["seconds_per_iteration"] for r in ok},
+        controller_step_seconds={f"{r['n']}:{r['controller_step']}": r["controller_step_seconds"] for r in ok},
     )
 
 

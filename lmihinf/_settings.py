@@ -82,10 +82,11 @@ class Settings:
         when its estimated cost per iteration is under half the full one's (sum over the
         blocks of (size)^6; e.g. always for nw + nz <= n, never for the paper's plant). Measured on the
         random plants of ``benchmarks/lmi_speed.py`` (2 unstable modes, nw = nz = 3): the
-        controller step took 3.2 s instead of 8.7 s at n = 24 and 12.5 s instead of 61 s
-        at n = 36 (separate runs); on the paper's 6-state plant (nw = nz = 16) it is no
-        faster (1.6 s against 2.0 s) and, with the paper's unit weights, finds no margin
-        at backoff 5e-3 (the full LMI does at 2e-2).
+        controller step took 2.1 s instead of 7.5 s at n = 24 and 9.7 s instead of 49 s
+        at n = 36 (``benchmarks/results/lmi_controller_step.json``, one run). On the
+        paper's 6-state plant (nw = nz = 16) its estimated cost is 0.82 of the full step's,
+        and with the paper's unit weights it finds no margin at backoff 5e-3 (the full LMI
+        does at 2e-2).
     riccati_gamma_rtol : float
         Relative width of the final gamma bracket of the Riccati gamma-iteration.
     riccati_gamma_atol : float

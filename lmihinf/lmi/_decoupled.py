@@ -4,8 +4,8 @@ The change-of-variables LMI of Scherer, Gahinet and Chilali (1997, Sec. IV-A; se
 :mod:`lmihinf.lmi._change_of_variables`) has a ``(2n + nw + nz)``-square block and
 ``2 n^2`` more unknowns than the elimination SDP; Clarabel's cost per iteration grows like
 the sixth power of the size of its blocks (the dense factorization of their
-``d (d + 1) / 2`` entries; measured on a random 36-state plant: 3.8 s per
-iteration, against 0.8 s for the elimination SDP of the same plant). With
+``d (d + 1) / 2`` entries; ``benchmarks/results/lmi_controller_step.json``: 49 s for the
+full LMI against 9.7 s for this one on a random 36-state plant, in one run). With
 ``D_hat = 0`` it splits exactly. A Schur complement on its last two block rows, with
 ``Q = [[-gamma I, D11^T], [D11, -gamma I]]``, shows that ``A_hat`` only enters the (2,1)
 block of the complement, which vanishes for

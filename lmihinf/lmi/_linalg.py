@@ -21,8 +21,7 @@ def null_basis(M, rank_rtol, sparse=False):
     practice). All rows but ``rank`` of that ``N`` are unit vectors, so a congruence
     ``N^T M(R) N`` keeps the sparsity of the affine map ``R -> M(R)``: each entry of R then
     reaches O(n) entries of the projected LMI instead of all of them, which is what the
-    KKT factorization of the SDP solver pays for (measured on the elimination SDP of a
-    random 36-state plant: 1.0 s instead of 1.65 s per Clarabel iteration).
+    KKT factorization of the SDP solver pays for.
     """
     M = np.atleast_2d(np.asarray(M, float))
     rows, cols = M.shape

@@ -157,7 +157,8 @@ def _decoupled_pays(n, nw, nz):
     Clarabel's work per iteration grows like the sum over the PSD blocks of (block size)^6
     (the dense factorization of each block's ``d (d + 1) / 2`` entries): two
     ``n + nw + nz`` blocks and the ``2n`` coupling against one ``2n + nw + nz`` block and
-    the coupling. Measured ratio 0.2 at n = 36, nw = nz = 3 (estimate 0.42); on the paper's
+    the coupling. Measured ratio 0.20 at n = 36, nw = nz = 3 (estimate 0.42; see
+    ``benchmarks/results/lmi_controller_step.json``); on the paper's
     6-state plant (nw = nz = 16, estimate 0.82) the decoupled step is no faster.
     """
     coupling = (2 * n) ** 6

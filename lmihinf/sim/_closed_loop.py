@@ -39,8 +39,8 @@ the stiffness but by the nonlinearity (measured, 4 modes, rtol 1e-5, atol 1e-7):
 ``|dtheta| < 5 eps`` band of the smoothed Coulomb law (the micro joints reverse about 100
 times per second and stick), the rest resolving the quadratic velocity terms of the
 ~800 rad/s micro-joint oscillation; at ~0.35 ms per step (one exact Jacobian, two
-exponentials of order ~n, two right-hand sides) that is 1.5x LSODA's wall time at 8x
-smaller error against a rtol-1e-10 reference (see ``benchmarks/sim_speed.py``).
+exponentials of order ~n, two right-hand sides) that is 2.5x LSODA's wall time
+(``benchmarks/results/sim_speed.json``) at 8x smaller error against a rtol-1e-10 reference.
 
 References
 ----------
