@@ -48,6 +48,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
+from ._change_of_variables import cov_lmis
 from ._linalg import min_eig
 from ._solve import solve
 
@@ -145,7 +146,5 @@ def solve_decoupled(b, gamma, settings, weights, rho, rho_k):
     right = np.vstack([B1.T, C1 @ Y + D12 @ Chat])
     Ahat = -A.T + left @ np.linalg.solve(Q, right)
     vals = dict(X=X, Y=Y, Ahat=Ahat, Bhat=Bhat, Chat=Chat, Dhat=np.zeros((nu, ny)), t=float(t.value))
-    from ._change_of_variables import cov_lmis
-
     main, cpl = cov_lmis(b, 0.0, gamma, X, Y, Ahat, Bhat, Chat, vals["Dhat"], np.block, np.eye, np.zeros)
     return vals, info, dict(cov_main=min_eig(-main), cov_coupling=min_eig(cpl))

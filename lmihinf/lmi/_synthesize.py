@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 import warnings
 
+import control
 import numpy as np
 
 from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverError, VerificationError
@@ -88,22 +89,24 @@ def _solve_gamma_opt(b0, dt, settings, stats):
     bs = sc.apply(b0)
     accepted = None
     sparse = True
-    for k in range(1 + int(settings.lmi_rescale_passes)):
-        gs, Rs, Ss, info, margins = solve_elimination(bs, dt, settings, sparse)
+
+    def eliminate(k):
+        out = solve_elimination(bs, dt, settings, sparse)
+        gs, info = out[0], out[3]
         stats["solves"].append(dict(phase="elimination", pass_=k, status=info.status,
                                     iterations=info.iterations, build=info.build_time,
                                     solve=info.solve_time, basis="sparse" if sparse else "orthonormal",
                                     gamma=None if gs is None else gs / sc.gamma_factor))
+        return out
+
+    for k in range(1 + int(settings.lmi_rescale_passes)):
+        gs, Rs, Ss, info, margins = eliminate(k)
         if Rs is None and sparse:
             # Clarabel gave no iterate with the sparse null-space bases: the same problem
             # with orthonormal ones (measured on COMPleib: NN7 fails with the sparse bases
             # and NN5 with the orthonormal ones, each solved by the other)
             sparse = False
-            gs, Rs, Ss, info, margins = solve_elimination(bs, dt, settings, sparse)
-            stats["solves"].append(dict(phase="elimination", pass_=k, status=info.status,
-                                        iterations=info.iterations, build=info.build_time,
-                                        solve=info.solve_time, basis="orthonormal",
-                                        gamma=None if gs is None else gs / sc.gamma_factor))
+            gs, Rs, Ss, info, margins = eliminate(k)
         if Rs is not None and (accepted is None or info.ok or not accepted[6].ok):
             accepted = (gs, Rs, Ss, sc, bs, margins, info)
             # A converged polish makes gamma_opt accurate whatever the SDP's status: a
@@ -159,10 +162,17 @@ def _decoupled_pays(n, nw, nz):
     ``n + nw + nz`` blocks and the ``2n`` coupling against one ``2n + nw + nz`` block and
     the coupling. Measured ratio 0.20 at n = 36, nw = nz = 3 (estimate 0.42; see
     ``benchmarks/results/lmi_controller_step.json``); on the paper's
-    6-state plant (nw = nz = 16, estimate 0.82) the decoupled step is no faster.
+    6-state plant (nw = nz = 16) the estimate is 0.82.
     """
     coupling = (2 * n) ** 6
     return 2 * (n + nw + nz) ** 6 + coupling < 0.5 * ((2 * n + nw + nz) ** 6 + coupling)
+
+
+def _give_up_decoupled(queue, attempt, backoff, stats, reason):
+    """Schedule the same backoff again, by the full change of variables (for good)."""
+    stats["controller_step"] = "change_of_variables"
+    stats["decoupled_failed"] = reason
+    queue.insert(attempt + 1, backoff)
 
 
 def _drop_weights_and_retry(queue, attempt, backoff, allowed, notes):
@@ -339,6 +349,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     use_decoupled = dt == 0 and (step == "decoupled" or (
         step == "auto" and _decoupled_pays(n, bs["B1"].shape[1], bs["C1"].shape[0])))
     stats["controller_step"] = "decoupled" if use_decoupled else "change_of_variables"
+    decoupled_settings = settings.replace(lmi_eps=settings.lmi_controller_eps)
     for attempt, backoff in enumerate(queue):
         gamma_design = float(gamma) if gamma is not None else \
             (1.0 + backoff) * gamma_opt + (0.0 if polished else backoff * settings.lmi_backoff * unit)
@@ -347,33 +358,29 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             break  # a requested gamma cannot be backed off further
         retry = False
         vals = None
-        decoupled = use_decoupled
         for rho in [r * max(2 * n, 1) for r in _RHO_LADDER]:
             # Bounds of the margin problem (trace(Xt + Yt) <= rho, normalized controller
             # variables <= 10 rho): the margin problem needs a bounded feasible set, and
             # a bound far from the solution's size costs accuracy, so a short ladder.
-            if decoupled:
-                cand, info, cov_margins = solve_decoupled(
-                    bs, gamma_design * sc.gamma_factor, settings.replace(lmi_eps=settings.lmi_controller_eps),
-                    weights, rho, 10.0 * rho)
+            if use_decoupled:
+                cand, info, cov_margins = solve_decoupled(bs, gamma_design * sc.gamma_factor, decoupled_settings,
+                                                          weights, rho, 10.0 * rho)
             else:
                 cand, info, cov_margins = solve_change_of_variables(
                     bs, dt, gamma_design * sc.gamma_factor, settings, rho, 10.0 * rho, strictly_proper, weights)
-            stats["solves"].append(dict(phase="decoupled" if decoupled else "change_of_variables", pass_=attempt,
+            stats["solves"].append(dict(phase="decoupled" if use_decoupled else "change_of_variables", pass_=attempt,
                                         status=info.status, iterations=info.iterations, build=info.build_time,
                                         solve=info.solve_time, gamma=gamma_design, bound=rho))
             # the decoupled solution is also checked on the full change-of-variables LMI
             # (it was solved at the looser lmi_controller_eps)
-            full_ok = not decoupled or (cov_margins.get("cov_main", -1.0) > 0
+            full_ok = not use_decoupled or (cov_margins.get("cov_main", -1.0) > 0
                                         and cov_margins.get("cov_coupling", -1.0) > 0)
             if info.ok and cand is not None and cand["t"] > 0 and full_ok:
                 vals = cand
                 break
-        if vals is None and decoupled:  # the same backoff again, by the full change of variables
+        if vals is None and use_decoupled:
+            _give_up_decoupled(queue, attempt, backoff, stats, f"no margin at backoff {backoff:.3g} ({info.status})")
             use_decoupled, retry = False, True
-            stats["controller_step"] = "change_of_variables"
-            stats["decoupled_failed"] = f"no margin at backoff {backoff:.3g} ({info.status})"
-            queue.insert(attempt + 1, backoff)
             continue
         if vals is None:
             last_error = SolverError(
@@ -384,8 +391,6 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             if retry:
                 weights, can_drop_weights = None, False
             continue
-        import control
-
         t0 = time.perf_counter()
         Ak, Bk, Ck, Dk, cond = reconstruct(bs, vals["X"], vals["Y"], vals["Ahat"], vals["Bhat"],
                                            vals["Chat"], vals["Dhat"])
@@ -426,14 +431,12 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             return HinfResult(K=K, gamma=float(ver.hinf_norm), gamma_opt=gamma_opt, closed_loop=CL,
                               method="lmi", certificate=certificate, verification=ver, stats=stats,
                               plant=P, gamma_design=gamma_design)
-        if decoupled:  # the same backoff again, by the full change of variables
-            use_decoupled, retry = False, True
-            stats["controller_step"] = "change_of_variables"
-            stats["decoupled_failed"] = f"verification failed at backoff {backoff:.3g}: {ver.summary()}"
-            queue.insert(attempt + 1, backoff)
-            last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
-            continue
         last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
+        if use_decoupled:
+            _give_up_decoupled(queue, attempt, backoff, stats,
+                               f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
+            use_decoupled, retry = False, True
+            continue
         notes.append(f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
         retry = _drop_weights_and_retry(queue, attempt, backoff, can_drop_weights, notes)
         if retry:

@@ -397,29 +397,22 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         counts["nfev"] += sol.nfev
         counts["njev"] += sol.njev
         inside = np.all(np.isfinite(sol.y), axis=0) & (np.max(np.abs(sol.y[:nr]), axis=0, initial=0.0) <= max_state)
-        if not np.all(inside):
-            # the state left the bounded region (the solver may also have given up on the
-            # blow-up): stop, keep the points computed before
-            n_ok = min(t_pts.size, int(np.argmin(inside)))
-            X_out[j0:j0 + n_ok] = sol.y[:nr, :n_ok].T
-            if continuous:
-                E = reference(t_pts[:n_ok]).T - sol.y[:nj, :n_ok].T - n_now
-                tau_out[j0:j0 + n_ok] = sol.y[nr:, :n_ok].T @ Ck.T + E @ Dk.T
-            else:
-                tau_out[j0:j0 + n_ok] = tau_held
-            i_out = j0 + n_ok
-            diverged = True
-            break
-        if sol.status < 0 or sol.y.shape[1] != t_eval.size:
+        # the state left the bounded region (the solver may also have given up on the
+        # blow-up): stop, keep the points computed before
+        diverged = not np.all(inside)
+        if not diverged and (sol.status < 0 or sol.y.shape[1] != t_eval.size):
             raise SimulationError(f"the integrator ({method}) failed on [{a:g}, {b:g}] s: {sol.message}")
-        Z = sol.y[:, :t_pts.size].T
-        X_out[j0:j1] = Z[:, :nr]
+        n_rows = min(t_pts.size, int(np.argmin(inside))) if diverged else t_pts.size
+        Z = sol.y[:, :n_rows].T
+        X_out[j0:j0 + n_rows] = Z[:, :nr]
         if continuous:
-            E = reference(t_pts).T - Z[:, :nj] - n_now
-            tau_out[j0:j1] = Z[:, nr:] @ Ck.T + E @ Dk.T
+            E = reference(t_pts[:n_rows]).T - Z[:, :nj] - n_now
+            tau_out[j0:j0 + n_rows] = Z[:, nr:] @ Ck.T + E @ Dk.T
         else:
-            tau_out[j0:j1] = tau_held
-        i_out = j1
+            tau_out[j0:j0 + n_rows] = tau_held
+        i_out = j0 + n_rows
+        if diverged:
+            break
         s = sol.y[:, -1].copy()
         progress.update(b, t_final, " s")
 
