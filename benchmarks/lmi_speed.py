@@ -1,10 +1,11 @@
 """Time the LMI synthesis phases on random plants (issue 3 speed targets).
 
 Usage: ``python benchmarks/lmi_speed.py [--sizes 6 12 24 36 48] [--seed 0] [--timeout 900]
-[--controller-step auto] [--out benchmarks/results/lmi_speed.json]``; the two controller
+[--controller-step auto] [--out benchmarks/results/lmi_speed.json]``; the controller
 steps compared in one run (``benchmarks/results/lmi_controller_step.json``)::
 
-    python benchmarks/lmi_speed.py --sizes 24 36 --controller-step decoupled change_of_variables \
+    python benchmarks/lmi_speed.py --sizes 24 36 \
+        --controller-step sequential decoupled change_of_variables \
         --out benchmarks/results/lmi_controller_step.json
 
 Per plant (each in a child process killed after ``--timeout`` s): cvxpy build/compile
@@ -61,8 +62,10 @@ def _task(n, seed, n_unstable, controller_step):
                polish_status=s["polish"], gamma=r.gamma, gamma_over_gamma_opt_minus_1=r.gamma / r.gamma_opt - 1,
                warnings=[str(w.message)[:160] for w in caught][:4],
                requested_step=controller_step, controller_step=s["controller_step"],
+               elimination_seconds=sum(x["solve"] + x["build"] for x in s["solves"] if x["phase"] == "elimination"),
+               elimination_eps=[x["eps"] for x in s["solves"] if x["phase"] == "elimination"],
                controller_step_seconds=sum(x["solve"] + x["build"] for x in s["solves"]
-                                           if x["phase"] in ("decoupled", "change_of_variables")))
+                                           if x["phase"] != "elimination"))
     try:
         from lmihinf.riccati import synthesize as riccati
 
@@ -79,7 +82,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n-unstable", type=int, default=2, help="unstable modes per plant (-1: half, unshifted)")
     ap.add_argument("--controller-step", nargs="+", default=["auto"],
-                    choices=("auto", "decoupled", "change_of_variables"),
+                    choices=("auto", "sequential", "decoupled", "change_of_variables"),
                     help="Settings.lmi_controller_step values, each run on every size (default auto)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "lmi_speed.json"))
@@ -121,6 +124,7 @@ def _summary(rows):
         total_seconds={str(r["n"]): r["total"] for r in ok},
         seconds_per_iteration={str(r["n"]): r["seconds_per_iteration"] for r in ok},
         controller_step_seconds={f"{r['n']}:{r['controller_step']}": r["controller_step_seconds"] for r in ok},
+        elimination_seconds={f"{r['n']}:{r['controller_step']}": r["elimination_seconds"] for r in ok},
     )
 
 

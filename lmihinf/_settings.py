@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields, replace as _replace
 
 __all__ = ["Settings", "DEFAULT_SETTINGS"]
 
-_CHOICES = {"lmi_controller_step": ("auto", "decoupled", "change_of_variables")}
+_CHOICES = {"lmi_controller_step": ("auto", "sequential", "decoupled", "change_of_variables")}
 
 
 @dataclass(frozen=True)
@@ -57,9 +57,21 @@ class Settings:
         plants, see lmihinf.lmi.synthesize); at 1e-9 the last re-scaled pass still ends ``optimal_inaccurate``
         on 13 of 21 test plants (after 3 solves each), at 1e-8 on 8, with the same
         gamma accuracy.
+    lmi_eps_polished : float
+        Clarabel's tolerances for the gamma-optimal elimination SDP on regular plants
+        (D12 full column rank, D21 full row rank), whose gamma is polished afterwards to
+        1e-10 relative: there the SDP need only bracket the optimum (the polish looks in
+        ``[gamma_sdp (1 - 5e-2), gamma_sdp (1 + 1e-3)]``) and give the certificates that
+        normalize and seed the controller step. If the polish fails after such a solve,
+        the SDP is solved again at ``lmi_eps``. Measured on the random plants of
+        ``benchmarks/lmi_speed.py`` (one run each): n = 48, 26 / 21 / 17 Clarabel
+        iterations at 1e-8 / 1e-6 / 1e-5, polished gaps to the Riccati optimum 3.5e-11 /
+        1.5e-11 / 9.2e-11; n = 24, 28 / 19 / 15 iterations at 1e-8 / 1e-5 / 1e-4;
+        n = 36, 13 / 11 / 10 iterations at 1e-8 / 1e-5 / 1e-4, where 1e-4 left the SDP
+        1.45e-3 *below* the optimum, outside the polish window (1e-5: 3.9e-5 below).
     lmi_controller_eps : float
-        Clarabel's tolerances for the margin problem of the decoupled controller step
-        (see ``lmi_controller_step``): its solution need only be strictly feasible, and
+        Clarabel's tolerances for the margin problems of the sequential and decoupled
+        controller steps (see ``lmi_controller_step``): their solution need only be strictly feasible, and
         it is checked afterwards (margin of the full change-of-variables LMI, then the
         independent verification of the controller). Measured on the random 48-state
         plant of ``benchmarks/lmi_speed.py``: at 1e-8 the first solve ended
@@ -72,21 +84,27 @@ class Settings:
     lmi_rescale_passes : int
         How many re-scaled re-solves the LMI method may do when the solver reports an
         inaccurate solution or the result fails verification.
-    lmi_controller_step : {"auto", "decoupled", "change_of_variables"}
-        The controller LMI of the LMI method. ``"decoupled"``: in continuous time, first
-        the change-of-variables LMI with ``A_hat`` eliminated (two ``(n + nw + nz)``-square
-        blocks instead of one ``(2n + nw + nz)``-square one, ``D_K = 0``; see
-        ``lmihinf.lmi._decoupled``), then, if it gives no verified controller, the full
-        change-of-variables LMI; in discrete time the full one.
-        ``"change_of_variables"``: always the full one. ``"auto"`` (default): decoupled
-        when its estimated cost per iteration is under half the full one's (sum over the
-        blocks of (size)^6; e.g. always for nw + nz <= n, never for the paper's plant). Measured on the
-        random plants of ``benchmarks/lmi_speed.py`` (2 unstable modes, nw = nz = 3): the
-        controller step took 2.1 s instead of 7.5 s at n = 24 and 9.7 s instead of 49 s
-        at n = 36 (``benchmarks/results/lmi_controller_step.json``, one run). On the
-        paper's 6-state plant (nw = nz = 16) its estimated cost is 0.82 of the full step's,
-        and with the paper's unit weights it finds no margin at backoff 5e-3 (the full LMI
-        does at 2e-2).
+    lmi_controller_step : {"auto", "sequential", "decoupled", "change_of_variables"}
+        The controller LMI of the LMI method, in continuous time (discrete time always
+        uses the full change-of-variables LMI). Each choice is a chain, cheapest first;
+        a step that gives no verified controller hands the same backoff to the next one
+        (recorded in ``stats["controller_step"]`` and ``stats["<step>_failed"]``):
+
+        * ``"sequential"``: the LMI with ``A_hat`` eliminated (``D_K = 0``; see
+          ``lmihinf.lmi._decoupled``) solved as two SDPs without its ``2n``-square
+          coupling block: ``(Y, C_hat)`` with ``X`` fixed at the elimination's ``S``,
+          then ``(X, B_hat)`` with that ``Y``; then ``"decoupled"``;
+        * ``"decoupled"``: the same LMI solved jointly (two ``(n + nw + nz)``-square
+          blocks and the ``2n``-square coupling); then ``"change_of_variables"``;
+        * ``"change_of_variables"``: the full ``(2n + nw + nz)``-square LMI only.
+
+        ``"auto"`` (default): ``"sequential"`` when the decoupled LMI's estimated cost per
+        iteration is under half the full one's (sum over the blocks of (size)^6; e.g.
+        always for nw + nz <= n, never for the paper's plant, nw = nz = 16, where with
+        the unit weights the decoupled LMI finds no margin at backoff 5e-3 and the full
+        one does at 2e-2), else ``"change_of_variables"``. Measured on the random plants
+        of ``benchmarks/lmi_speed.py`` (2 unstable modes, nw = nz = 3): see
+        ``benchmarks/results/lmi_controller_step.json`` (the steps compared in one run).
     riccati_gamma_rtol : float
         Relative width of the final gamma bracket of the Riccati gamma-iteration.
     riccati_gamma_atol : float
@@ -111,6 +129,7 @@ class Settings:
     # LMI method
     lmi_backoff: float = 5e-3
     lmi_eps: float = 1e-8
+    lmi_eps_polished: float = 1e-5
     lmi_controller_eps: float = 1e-6
     lmi_max_iter: int = 500
     lmi_time_limit: float = 600.0

@@ -125,11 +125,11 @@ def test_stiff_mixed_sensitivity_controller_verified():
     "sp211",
 ])
 def test_first_controller_solve_within_two_backoffs(name):
-    """The first controller solve succeeds at the first backoff and achieves (1 + 2 backoff) gamma_opt.
+    """The first controller step (the sequential one) succeeds at the first backoff and
+    achieves (1 + 2 backoff) gamma_opt, with no recovery.
 
-    On Ex. 2.11 the decoupled step's controller fails the stability test (the weight's pole
-    at -1e-3 is below the test's threshold relative to its larger ||A_cl||), and the full
-    change of variables at the same backoff is the one solve after it.
+    (On Ex. 2.11 the decoupled step's controller fails the stability test: the weight's
+    pole at -1e-3 is below the test's threshold relative to its larger ||A_cl||.)
     """
     P = {"sb10fd": examples.sb10fd_example,
          "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),
@@ -138,10 +138,10 @@ def test_first_controller_solve_within_two_backoffs(name):
         warnings.simplefilter("error", lmihinf.NumericalWarning)  # a recovery would warn
         warnings.filterwarnings("ignore", message=".*polish gives", category=lmihinf.NumericalWarning)
         res = lmihinf.hinfsyn(P, method="lmi")
-    steps = [s["phase"] for s in res.stats["solves"] if s["phase"] in ("decoupled", "change_of_variables")]
-    expected = {"sb10fd": ["decoupled"], "random8": ["decoupled"],
-                "sp211": ["decoupled", "change_of_variables"]}[name]
-    assert steps == expected, steps
+    ctrl = [s for s in res.stats["solves"] if s["phase"] != "elimination"]
+    # the sequential step at the first backoff (on Ex. 2.11 at the second bound of its ladder)
+    assert {s["phase"] for s in ctrl} == {"sequential"} and len(ctrl) <= (2 if name == "sp211" else 1), ctrl
+    assert len({s["gamma"] for s in ctrl}) == 1
     assert_verified(res, P)
 
 
@@ -364,24 +364,98 @@ def test_null_basis_spans_the_null_space(shape, rank, sparse):
 
 
 @pytest.mark.parametrize("name", ["sb10fd", "random8", "singular6"])
-def test_decoupled_and_full_controller_steps_agree(name):
-    """A_hat eliminated (two small blocks, D_K = 0) or not: both verified within (1 + 2 backoff) gamma_opt."""
+def test_sequential_decoupled_and_full_controller_steps_agree(name):
+    """A_hat eliminated (two small blocks, D_K = 0; solved jointly or in sequence) or not:
+    all verified within (1 + 2 backoff) gamma_opt."""
     P = {"sb10fd": examples.sb10fd_example,
          "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),
          "singular6": lambda: examples.random_plant(6, 3, 2, 3, 2, rng=np.random.default_rng(2), regular=False)}[name]()
     out = {}
-    for step in ("decoupled", "change_of_variables"):
+    for step in ("sequential", "decoupled", "change_of_variables"):
         s = lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step=step)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", lmihinf.NumericalWarning)
             out[step] = lmihinf.hinfsyn(P, method="lmi", settings=s)
         assert_verified(out[step], P)
-    assert out["decoupled"].stats["controller_step"] == "decoupled"
-    assert out["change_of_variables"].stats["controller_step"] == "change_of_variables"
-    np.testing.assert_array_equal(out["decoupled"].K.D, 0.0)
-    np.testing.assert_allclose(out["decoupled"].gamma_opt, out["change_of_variables"].gamma_opt, rtol=1e-12)
+    for step, r in out.items():
+        assert r.stats["controller_step"] == step
+    for step in ("sequential", "decoupled"):
+        np.testing.assert_array_equal(out[step].K.D, 0.0)
+        np.testing.assert_allclose(out[step].gamma_opt, out["change_of_variables"].gamma_opt, rtol=1e-12)
     for r in out.values():  # the full change-of-variables LMI holds at both solutions
         assert r.verification.lmi_margins["cov_main"] > 0
+
+
+def test_failed_sequential_step_falls_back_to_decoupled_at_same_backoff(monkeypatch):
+    from lmihinf.lmi import _synthesize
+
+    calls = []
+
+    def no_margin(*args):
+        calls.append(args[1])
+        return None, _synthesize.solve_decoupled(*args)[1], {}
+
+    monkeypatch.setattr(_synthesize, "solve_sequential", no_margin)
+    P = examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", lmihinf.NumericalWarning)  # the designed order, not a recovery
+        res = lmihinf.hinfsyn(P, method="lmi")
+    assert res.stats["controller_step"] == "decoupled"
+    assert "no margin" in res.stats["sequential_failed"]
+    phases = [s["phase"] for s in res.stats["solves"] if s["phase"] != "elimination"]
+    assert phases == ["sequential"] * 3 + ["decoupled"]          # the bound ladder, then the next step
+    gammas = {s["gamma"] for s in res.stats["solves"] if s["phase"] != "elimination"}
+    assert len(gammas) == 1 and len(set(calls)) == 1              # at the same level
+    assert_verified(res, P)
+
+
+def test_sequential_step_keeps_full_lmi_margin():
+    """The sequential solution satisfies the full change-of-variables LMI (both margins > 0)."""
+    P = examples.random_plant(10, 3, 2, 3, 2, rng=np.random.default_rng(5))
+    res = lmihinf.hinfsyn(P, method="lmi", settings=lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step="sequential"))
+    m = res.verification.lmi_margins
+    assert res.stats["controller_step"] == "sequential"
+    assert m["cov_main"] > 0 and m["cov_coupling"] > 0 and m["cov_t"] > 0
+    assert_verified(res, P)
+
+
+def test_regular_plant_eliminates_at_loose_tolerance_then_polishes():
+    P = examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(3))
+    res = lmihinf.hinfsyn(P, method="lmi")
+    first = res.stats["solves"][0]
+    assert first["phase"] == "elimination" and first["eps"] == lmihinf.DEFAULT_SETTINGS.lmi_eps_polished
+    assert res.stats["polish"] == "converged" and "loose_elimination_failed" not in res.stats
+    np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-8)
+
+
+def test_singular_plant_eliminates_at_tight_tolerance():
+    P = examples.random_plant(6, 3, 2, 3, 2, rng=np.random.default_rng(2), regular=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+        res = lmihinf.hinfsyn(P, method="lmi")
+    assert {s["eps"] for s in res.stats["solves"] if s["phase"] == "elimination"} == {lmihinf.DEFAULT_SETTINGS.lmi_eps}
+    assert res.stats["polish"] == "skipped"
+
+
+def test_failed_polish_after_loose_elimination_resolves_tight(monkeypatch):
+    from lmihinf.lmi import _polish, _synthesize
+
+    real = _polish.polish_gamma
+    seen = []
+
+    def fail_once(b, dt, g, settings):
+        seen.append(g)
+        return _polish.PolishResult("failed", None, "forced") if len(seen) == 1 else real(b, dt, g, settings)
+
+    monkeypatch.setattr(_synthesize, "polish_gamma", fail_once)
+    P = examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(3))
+    res = lmihinf.hinfsyn(P, method="lmi")
+    eps = [s["eps"] for s in res.stats["solves"] if s["phase"] == "elimination"]
+    s = lmihinf.DEFAULT_SETTINGS
+    assert eps == [s.lmi_eps_polished, s.lmi_eps]
+    assert "forced" not in res.stats.get("polish_reason", "") and "polish did not converge" in res.stats["loose_elimination_failed"]
+    assert res.stats["gamma_opt_eps"] == s.lmi_eps
+    np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-8)
 
 
 def test_settings_reject_unknown_controller_step():

@@ -38,10 +38,13 @@ certificates, ``Y = Lr Yt Lr^T``, ``X = Ls Xt Ls^T`` (``R = Lr Lr^T``, ``S = Ls 
 in the state coordinates where that normalization is a congruence (``x = Lr xt`` for
 the state-feedback block, ``x = Ls^{-T} xt`` for the filter block), so the margin is
 relative, as in :func:`lmihinf.lmi._change_of_variables.solve_change_of_variables`.
+:func:`solve_sequential` solves the same LMI in two SDPs without the ``2n``-square
+coupling block (one certificate fixed at a time), :func:`solve_decoupled` jointly.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import cvxpy as cp
@@ -52,7 +55,7 @@ from ._change_of_variables import cov_lmis
 from ._linalg import min_eig
 from ._solve import solve
 
-__all__ = ["solve_decoupled", "coordinates"]
+__all__ = ["solve_decoupled", "solve_sequential", "coordinates"]
 
 
 def coordinates(b, L, side):
@@ -136,15 +139,110 @@ def solve_decoupled(b, gamma, settings, weights, rho, rho_k):
     info = solve(prob, settings, build_time=time.perf_counter() - t0)
     if Yt.value is None or t.value is None:
         return None, info, {}
-    A, B1, C1 = b["A"], b["B1"], b["C1"]
-    Y, X = Lr @ Yt.value @ Lr.T, Ls @ Xt.value @ Ls.T
-    Y, X = 0.5 * (Y + Y.T), 0.5 * (X + X.T)
-    Chat = Ct.value @ Lr.T
-    Bhat = Ls @ Bt.value.T
+    vals, margins = _finish(b, gamma, Ls @ Xt.value @ Ls.T, Lr @ Yt.value @ Lr.T, Ls @ Bt.value.T,
+                            Ct.value @ Lr.T, float(t.value))
+    return vals, info, margins
+
+
+def _explicit_Ahat(b, gamma, X, Y, Bhat, Chat):
+    """The ``A_hat`` that zeroes the (2,1) block of the Schur complement (module docstring)."""
+    A, B1, C1, D11, D12, D21 = (b[k] for k in ("A", "B1", "C1", "D11", "D12", "D21"))
+    nw, nz = B1.shape[1], C1.shape[0]
     Q = np.block([[-gamma * np.eye(nw), D11.T], [D11, -gamma * np.eye(nz)]])
     left = np.hstack([X @ B1 + Bhat @ D21, C1.T])
     right = np.vstack([B1.T, C1 @ Y + D12 @ Chat])
-    Ahat = -A.T + left @ np.linalg.solve(Q, right)
-    vals = dict(X=X, Y=Y, Ahat=Ahat, Bhat=Bhat, Chat=Chat, Dhat=np.zeros((nu, ny)), t=float(t.value))
+    return -A.T + left @ np.linalg.solve(Q, right)
+
+
+def _finish(b, gamma, X, Y, Bhat, Chat, t):
+    """The decoupled solution completed (``A_hat``, ``D_hat = 0``) and its full-LMI margins."""
+    Y, X = 0.5 * (Y + Y.T), 0.5 * (X + X.T)
+    Ahat = _explicit_Ahat(b, gamma, X, Y, Bhat, Chat)
+    vals = dict(X=X, Y=Y, Ahat=Ahat, Bhat=Bhat, Chat=Chat, Dhat=np.zeros((Chat.shape[0], Bhat.shape[1])), t=t)
     main, cpl = cov_lmis(b, 0.0, gamma, X, Y, Ahat, Bhat, Chat, vals["Dhat"], np.block, np.eye, np.zeros)
-    return vals, info, dict(cov_main=min_eig(-main), cov_coupling=min_eig(cpl))
+    return vals, dict(cov_main=min_eig(-main), cov_coupling=min_eig(cpl))
+
+
+def _half(bW, D11, DW, gamma, partner, rho, rho_k, settings, transposed):
+    """One half of the sequential step: the most interior ``(Zt, Kt)`` of one block.
+
+    ``Zt`` (normalized ``Y`` or ``X``) must also exceed ``partner`` (the Schur complement
+    of the coupling with the other, fixed, certificate) by the same margin.
+    """
+    t0 = time.perf_counter()
+    n = bW["A"].shape[0]
+    if transposed:   # the filter block is the state-feedback block of the transposed data
+        A, B1, B2, C1, D11, D12 = bW["A"].T, bW["C1"].T, bW["C2"].T, bW["B1"].T, D11.T, DW.T
+    else:
+        A, B1, B2, C1, D12 = bW["A"], bW["B1"], bW["B2"], bW["C1"], DW
+    Zt = cp.Variable((n, n), symmetric=True)
+    Kt = cp.Variable((B2.shape[1], n))
+    t = cp.Variable()
+    blk = _state_feedback_block(A, B1, B2, C1, D11, D12, Zt, Kt, gamma)
+    d = blk.shape[0]
+    cons = [blk << -t * np.eye(d), Zt - partner >> t * np.eye(n), cp.trace(Zt) <= rho,
+            cp.norm(cp.vec(Kt, order="F"), 2) <= rho_k]
+    prob = cp.Problem(cp.Maximize(t), cons)
+    info = solve(prob, settings, build_time=time.perf_counter() - t0)
+    if Zt.value is None or t.value is None:
+        return None, None, None, info
+    return 0.5 * (Zt.value + Zt.value.T), Kt.value, float(t.value), info
+
+
+def solve_sequential(b, gamma, settings, weights, rho, rho_k):
+    r"""The decoupled LMI solved in sequence, without its ``2n``-square coupling block.
+
+    The cost of the decoupled step (and of the elimination SDP) is dominated by the
+    ``[[Y, I], [I, X]]`` block: ``2n (2n + 1) / 2`` entries, factored densely by Clarabel
+    at every iteration. Fixing one certificate turns the coupling into an ``n``-square
+    LMI by a Schur complement, so the step becomes two small SDPs:
+
+    1. ``X = S`` (the elimination certificate): the most interior ``(Y, C_hat)`` of the
+       state-feedback block with ``Y - S^{-1} > t I`` (normalized);
+    2. that ``Y`` fixed: the most interior ``(X, B_hat)`` of the filter block with
+       ``X - Y^{-1} > t I``.
+
+    Step 1 is feasible when ``gamma`` exceeds the level at which ``S`` satisfies (4.19)
+    and an ``R > S^{-1}`` satisfies (4.18) -- at the backed-off level of a
+    ``gamma``-optimal ``(R, S)`` this holds unless (4.18) is active in a pure state
+    direction; step 2 is then feasible (``X = S`` satisfies the coupling strictly). The
+    result is checked on the full change-of-variables LMI like :func:`solve_decoupled`'s;
+    a failure falls back to it.
+
+    Parameters
+    ----------
+    b, gamma, settings, weights, rho, rho_k
+        As in :func:`solve_decoupled`; ``weights = (Lr, Ls)`` also define the fixed
+        ``S = Ls Ls^T`` of step 1.
+
+    Returns
+    -------
+    vals : dict or None
+        As in :func:`solve_decoupled`, ``t`` the smaller of the two margins; None when a
+        step returned no point or no positive margin.
+    info : SolveInfo
+        Of the last solve made (status, iterations and times summed over both).
+    margins : dict
+        As in :func:`solve_decoupled`.
+    """
+    D11, D12, D21 = b["D11"], b["D12"], b["D21"]
+    n = b["A"].shape[0]
+    Lr, Ls = weights
+    bR, bS = coordinates(b, Lr, "R"), coordinates(b, Ls, "S")
+    # coupling [[Yt, K], [K^T, Xt]] in the normalized unknowns, K = Lr^{-1} Ls^{-T}
+    K = sla.solve_triangular(Lr, sla.solve_triangular(Ls, np.eye(n), lower=True).T, lower=True)
+    # step 1: Xt = I (X = S), so the coupling is Yt > K K^T
+    Yt, Ct, tY, info1 = _half(bR, D11, D12, gamma, K @ K.T, rho / 2, rho_k, settings, False)
+    if Yt is None or not info1.ok or tY <= 0:
+        return None, info1, {}
+    # step 2: Yt fixed, the coupling is Xt > K^T Yt^{-1} K
+    KYK = K.T @ np.linalg.solve(Yt, K)
+    Xt, Bt, tX, info2 = _half(bS, D11, D21, gamma, 0.5 * (KYK + KYK.T), rho / 2, rho_k, settings, True)
+    info = dataclasses.replace(info2, iterations=info1.iterations + info2.iterations,
+                               build_time=info1.build_time + info2.build_time,
+                               solve_time=info1.solve_time + info2.solve_time)
+    if Xt is None or not info2.ok or tX <= 0:
+        return None, info, {}
+    Y, X = Lr @ Yt @ Lr.T, Ls @ Xt @ Ls.T
+    vals, margins = _finish(b, gamma, X, Y, Ls @ Bt.T, Ct @ Lr.T, min(tY, tX))
+    return vals, info, margins

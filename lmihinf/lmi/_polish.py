@@ -72,7 +72,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["PolishResult", "polish_gamma"]
+__all__ = ["PolishResult", "polish_gamma", "polishable"]
 
 # The polished value must lie in [gamma_sdp (1 - _WINDOW_BELOW), gamma_sdp (1 + _WINDOW_ABOVE)]
 # to be reported. Above: the SDP iterate is (nearly) feasible at gamma_sdp, so gamma* can
@@ -215,6 +215,13 @@ def riccati_test(b, gamma, tol):
     if not rho < gamma ** 2:
         return False, "rho(X Y) >= gamma^2"
     return True, ""
+
+
+def polishable(b, dt, settings):
+    """Whether :func:`polish_gamma` can apply to blocks ``b`` (a regular problem with a
+    bilinear image in discrete time); decided from the data alone, before any SDP."""
+    c = _bilinear(b) if dt > 0 else b
+    return c is not None and _regular(c, np.sqrt(settings.rank_rtol))[0]
 
 
 def polish_gamma(b, dt, gamma_sdp, settings):

@@ -12,9 +12,9 @@ from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverE
 from .._result import HinfResult, verify_controller
 from .._settings import DEFAULT_SETTINGS, Settings
 from ._change_of_variables import solve_change_of_variables
-from ._decoupled import solve_decoupled
+from ._decoupled import solve_decoupled, solve_sequential
 from ._elimination import solve_elimination
-from ._polish import polish_gamma
+from ._polish import polish_gamma, polishable
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
 from ._scaling import certificate_scaling, initial_scaling
 
@@ -37,6 +37,10 @@ _WEIGHT_FLOOR = 1e-6
 # problem. Measured at backoff 5e-3: random 12-state plant margin -1.7e-3 at 1, +7.2e-4
 # at 10..1e3; Skogestad-Postlethwaite Ex. 2.11 -6e-2 at 10, +2.6e-3 at 1e3.
 _RHO_LADDER = (1e3, 10.0, 1.0)
+# The sequential step's unknowns stay near the certificates (Yt, Xt ~ I): measured on the
+# random 48-state plant of benchmarks/lmi_speed.py, its first half ends optimal_inaccurate
+# after 22 iterations at 1e3 and optimal at 10 (margins equal to 4 digits at 10 and 1).
+_RHO_LADDER_SEQUENTIAL = (10.0, 1e3, 1.0)
 # Recovery: backoffs (in units of Settings.lmi_backoff) tried in turn when the change of
 # variables fails or its controller fails verification; the large ones cover an
 # elimination SDP that ended optimal_inaccurate far below the optimum.
@@ -83,36 +87,57 @@ def _needs_rescale(info, R, S, gs):
 
 
 def _solve_gamma_opt(b0, dt, settings, stats):
-    """Elimination SDP with balancing and certificate-based re-scaling (see _scaling)."""
+    """Elimination SDP with balancing and certificate-based re-scaling (see _scaling).
+
+    On regular plants the first solve is at the looser ``lmi_eps_polished`` (the polish
+    makes gamma_opt accurate); if the polish then fails, that pass is solved again at
+    ``lmi_eps``, and so are all later ones.
+    """
     nu, ny = b0["B2"].shape[1], b0["C2"].shape[0]
     sc = initial_scaling(b0, dt)
     bs = sc.apply(b0)
     accepted = None
     sparse = True
+    loose = settings.replace(lmi_eps=settings.lmi_eps_polished) \
+        if settings.lmi_eps_polished > settings.lmi_eps and polishable(b0, dt, settings) else None
 
-    def eliminate(k):
-        out = solve_elimination(bs, dt, settings, sparse)
+    def eliminate(k, s):
+        out = solve_elimination(bs, dt, s, sparse)
         gs, info = out[0], out[3]
         stats["solves"].append(dict(phase="elimination", pass_=k, status=info.status,
                                     iterations=info.iterations, build=info.build_time,
                                     solve=info.solve_time, basis="sparse" if sparse else "orthonormal",
-                                    gamma=None if gs is None else gs / sc.gamma_factor))
+                                    eps=s.lmi_eps, gamma=None if gs is None else gs / sc.gamma_factor))
         return out
 
-    for k in range(1 + int(settings.lmi_rescale_passes)):
-        gs, Rs, Ss, info, margins = eliminate(k)
-        if Rs is None and sparse:
+    def attempt(k, s):
+        nonlocal sparse
+        out = eliminate(k, s)
+        if out[1] is None and sparse:
             # Clarabel gave no iterate with the sparse null-space bases: the same problem
             # with orthonormal ones (measured on COMPleib: NN7 fails with the sparse bases
             # and NN5 with the orthonormal ones, each solved by the other)
             sparse = False
-            gs, Rs, Ss, info, margins = eliminate(k)
+            out = eliminate(k, s)
+        polished = out[1] is not None and \
+            polish_gamma(b0, dt, out[0] / sc.gamma_factor, settings).status == "converged"
+        return out, polished
+
+    for k in range(1 + int(settings.lmi_rescale_passes)):
+        s_k = loose or settings
+        (gs, Rs, Ss, info, margins), polished = attempt(k, s_k)
+        if loose is not None and not polished:
+            stats["loose_elimination_failed"] = f"pass {k}: status {info.status!r}, polish did not converge"
+            s_k = settings
+            (gs, Rs, Ss, info, margins), polished = attempt(k, s_k)
+        loose = None
         if Rs is not None and (accepted is None or info.ok or not accepted[6].ok):
             accepted = (gs, Rs, Ss, sc, bs, margins, info)
+            stats["gamma_opt_eps"] = s_k.lmi_eps
             # A converged polish makes gamma_opt accurate whatever the SDP's status: a
             # re-scaled re-solve would cost another SDP (measured: 1..3 extra solves of
             # the first one's cost on random plants) for nothing.
-            if polish_gamma(b0, dt, gs / sc.gamma_factor, settings).status == "converged":
+            if polished:
                 break
         if Rs is None or not _needs_rescale(info, Rs, Ss, gs):
             break
@@ -145,7 +170,8 @@ def _polished(b0, dt, gamma_sdp, settings, stats, notes):
         return gamma_sdp
     gap = abs(pol.gamma - gamma_sdp) / gamma_sdp
     stats["polish_gap"] = gap
-    if gap > _POLISH_WARN:
+    # a solve at the looser lmi_eps_polished is expected this far off (its purpose)
+    if gap > _POLISH_WARN and stats["gamma_opt_eps"] <= settings.lmi_eps:
         warnings.warn(f"the elimination SDP ended {stats['gamma_opt_status']!r} at gamma_opt = "
                       f"{gamma_sdp:.10g}, but the Riccati-boundary polish gives {pol.gamma:.10g} "
                       f"(relative gap {gap:.2e}): the SDP solution is inaccurate; the polished value "
@@ -168,10 +194,18 @@ def _decoupled_pays(n, nw, nz):
     return 2 * (n + nw + nz) ** 6 + coupling < 0.5 * ((2 * n + nw + nz) ** 6 + coupling)
 
 
-def _give_up_decoupled(queue, attempt, backoff, stats, reason):
-    """Schedule the same backoff again, by the full change of variables (for good)."""
-    stats["controller_step"] = "change_of_variables"
-    stats["decoupled_failed"] = reason
+def _controller_steps(step, dt, n, nw, nz):
+    """The controller LMIs to try, cheapest first (Notes 2); each failure moves on for good."""
+    if dt != 0 or step == "change_of_variables" or (step == "auto" and not _decoupled_pays(n, nw, nz)):
+        return ["change_of_variables"]
+    return (["sequential"] if step in ("auto", "sequential") else []) + ["decoupled", "change_of_variables"]
+
+
+def _next_step(steps, queue, attempt, backoff, stats, reason):
+    """Schedule the same backoff again by the next controller LMI of ``steps``."""
+    failed = steps.pop(0)
+    stats["controller_step"] = steps[0]
+    stats[f"{failed}_failed"] = reason
     queue.insert(attempt + 1, backoff)
 
 
@@ -241,14 +275,22 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        :mod:`lmihinf.lmi._elimination`; the plant is balanced and normalized first and the
        SDP is re-solved once in coordinates that equalize the diagonals of R and S when
        the first solve is badly scaled or not ``optimal`` (:mod:`lmihinf.lmi._scaling`).
+       On regular plants the SDP is solved at the looser ``Settings.lmi_eps_polished``,
+       since the polish (Notes 4) makes ``gamma_opt`` accurate; if the polish then fails,
+       it is solved again at ``lmi_eps`` (``stats["loose_elimination_failed"]``).
     2. The controller: the Scherer-Gahinet-Chilali (1997) change-of-variables LMI at
        ``gamma_design``. In continuous time (``Settings.lmi_controller_step``: by default
-       when that is expected at under half the cost, see ``_decoupled_pays``) first with ``D_hat = 0`` and ``A_hat`` eliminated by a Schur complement, which
-       leaves a state-feedback block in ``(Y, C_hat)`` and a filter block in
-       ``(X, B_hat)`` of size ``n + nw + nz`` each, coupled only by
-       ``[[Y, I], [I, X]] > 0`` (:mod:`lmihinf.lmi._decoupled`; exact, and feasible
-       whenever ``gamma_design > gamma_opt``); if that gives no verified controller, the
-       full LMI at the same backoff. Either is solved for its most interior point in variables normalized by
+       when that is expected at under half the cost, see ``_decoupled_pays``) first with
+       ``D_hat = 0`` and ``A_hat`` eliminated by a Schur complement, which leaves a
+       state-feedback block in ``(Y, C_hat)`` and a filter block in ``(X, B_hat)`` of size
+       ``n + nw + nz`` each, coupled only by ``[[Y, I], [I, X]] > 0``
+       (:mod:`lmihinf.lmi._decoupled`; exact, and feasible whenever
+       ``gamma_design > gamma_opt``). It is solved first in sequence, without the
+       ``2n``-square coupling block that dominates the cost (``X`` fixed at the
+       elimination's ``S``: ``(Y, C_hat)`` with ``Y > S^{-1}``; then that ``Y`` fixed:
+       ``(X, B_hat)`` with ``X > Y^{-1}``), then, if that gives no verified controller,
+       jointly, and last the
+       full LMI at the same backoff. Each is solved for its most interior point in variables normalized by
        the elimination certificates (``Y = Lr Yt Lr^T``, ``X = Ls Xt Ls^T`` with
        ``R = Lr Lr^T``, ``S = Ls Ls^T``; the margin is relative to them). The LMI's X, Y
        have eigenvalues spread over ~1e6 on random 12..24-state plants, so an absolute
@@ -345,10 +387,8 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     retry = False
     # continuous time: the controller step in three small LMIs first (Notes 2), the full
     # change-of-variables LMI if that fails (then for good)
-    step = settings.lmi_controller_step
-    use_decoupled = dt == 0 and (step == "decoupled" or (
-        step == "auto" and _decoupled_pays(n, bs["B1"].shape[1], bs["C1"].shape[0])))
-    stats["controller_step"] = "decoupled" if use_decoupled else "change_of_variables"
+    steps = _controller_steps(settings.lmi_controller_step, dt, n, bs["B1"].shape[1], bs["C1"].shape[0])
+    stats["controller_step"] = steps[0]
     decoupled_settings = settings.replace(lmi_eps=settings.lmi_controller_eps)
     for attempt, backoff in enumerate(queue):
         gamma_design = float(gamma) if gamma is not None else \
@@ -358,17 +398,20 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             break  # a requested gamma cannot be backed off further
         retry = False
         vals = None
-        for rho in [r * max(2 * n, 1) for r in _RHO_LADDER]:
+        ladder = _RHO_LADDER_SEQUENTIAL if steps[0] == "sequential" else _RHO_LADDER
+        for rho in [r * max(2 * n, 1) for r in ladder]:
             # Bounds of the margin problem (trace(Xt + Yt) <= rho, normalized controller
             # variables <= 10 rho): the margin problem needs a bounded feasible set, and
             # a bound far from the solution's size costs accuracy, so a short ladder.
+            use_decoupled = steps[0] != "change_of_variables"
             if use_decoupled:
-                cand, info, cov_margins = solve_decoupled(bs, gamma_design * sc.gamma_factor, decoupled_settings,
-                                                          weights, rho, 10.0 * rho)
+                solver = solve_sequential if steps[0] == "sequential" else solve_decoupled
+                cand, info, cov_margins = solver(bs, gamma_design * sc.gamma_factor, decoupled_settings,
+                                                 weights, rho, 10.0 * rho)
             else:
                 cand, info, cov_margins = solve_change_of_variables(
                     bs, dt, gamma_design * sc.gamma_factor, settings, rho, 10.0 * rho, strictly_proper, weights)
-            stats["solves"].append(dict(phase="decoupled" if use_decoupled else "change_of_variables", pass_=attempt,
+            stats["solves"].append(dict(phase=steps[0], pass_=attempt,
                                         status=info.status, iterations=info.iterations, build=info.build_time,
                                         solve=info.solve_time, gamma=gamma_design, bound=rho))
             # the decoupled solution is also checked on the full change-of-variables LMI
@@ -379,8 +422,8 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
                 vals = cand
                 break
         if vals is None and use_decoupled:
-            _give_up_decoupled(queue, attempt, backoff, stats, f"no margin at backoff {backoff:.3g} ({info.status})")
-            use_decoupled, retry = False, True
+            _next_step(steps, queue, attempt, backoff, stats, f"no margin at backoff {backoff:.3g} ({info.status})")
+            retry = True
             continue
         if vals is None:
             last_error = SolverError(
@@ -433,9 +476,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
                               plant=P, gamma_design=gamma_design)
         last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
         if use_decoupled:
-            _give_up_decoupled(queue, attempt, backoff, stats,
-                               f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
-            use_decoupled, retry = False, True
+            _next_step(steps, queue, attempt, backoff, stats,
+                       f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
+            retry = True
             continue
         notes.append(f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
         retry = _drop_weights_and_retry(queue, attempt, backoff, can_drop_weights, notes)
