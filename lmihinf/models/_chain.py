@@ -543,6 +543,33 @@ class SerialChain:
         acc = np.linalg.solve(M, Q[..., None])[..., 0]
         return np.vstack([r, acc.T])
 
+    def dynamics_data(self):
+        """The arrays that define :meth:`forward_dynamics`, for compiled kernels.
+
+        The compiled simulator (:mod:`lmihinf.sim._compiled`) evaluates the model from
+        these, so one kernel serves every chain. ``Cm`` is given as coordinate triplets of
+        its nonzeros; ``Cd`` is not needed there (the kernel differentiates the monomials).
+
+        Returns
+        -------
+        dict
+            ``lang`` (n_angles, ndof): the relative angles ``b = lang @ c``; ``qgen``:
+            indices in ``c`` of the modal generators; ``picks`` (degree, n_basis):
+            generator indices of each monomial of ``g = [cos b; sin b; c[qgen]; 1]``
+            (index ``len(g) - 1`` is the constant 1); ``m_flat, m_col, m_val``: the
+            nonzeros of ``Cm`` (row ``i * ndof + j`` of ``vec(M)``, monomial, value);
+            ``Kq`` modal stiffness, ``Kt`` viscous joint friction, ``Fc`` Coulomb levels,
+            ``Dq`` modal damping (``2 zeta omega``), ``eps`` the Coulomb width;
+            ``n_joints``, ``ndof``.
+        """
+        mr, mc = np.nonzero(self._Cm)
+        as_int = lambda v: np.ascontiguousarray(v, dtype=np.int64)  # noqa: E731
+        as_float = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+        return dict(lang=as_float(self._Lang), qgen=as_int(self._qgen), picks=as_int(self._picks),
+                    m_flat=as_int(mr), m_col=as_int(mc), m_val=as_float(self._Cm[mr, mc]),
+                    Kq=as_float(self._Kq), Kt=as_float(self._Kt), Fc=as_float(self._Fc), Dq=as_float(self._Dq),
+                    eps=float(self._eps), n_joints=int(self.n_joints), ndof=int(self.ndof))
+
     def rhs(self, t, x, tau, friction=True):
         """``solve_ivp`` right-hand side: ``tau`` is an array or ``tau(t, x)``.
 

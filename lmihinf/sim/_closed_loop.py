@@ -62,6 +62,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._errors import LmihinfError
+from . import _compiled_setup
 from ._exponential import exprb32
 from ._progress import Progress
 from ._scenario import paper_initial_state, paper_reference
@@ -71,6 +72,9 @@ __all__ = ["simulate", "SimulationResult", "SimulationError"]
 _MAX_SEGMENT = 0.1
 _FIRST_STEP = 1e-3    # first trial step of "exprb32" (s); later segments start from the last proposal
 _EXPRB_MAX_STEP = 1e-3  # see simulate's max_step
+_JAC_AGE = 30  # "compiled": accepted steps between Jacobians (measured, see _compiled)
+_SOLVE_IVP = ("LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853")
+_METHODS = ("auto", "compiled", "exprb32") + _SOLVE_IVP
 
 
 class SimulationError(LmihinfError, RuntimeError):
@@ -216,7 +220,7 @@ def _boundaries(t_final, *periods):
 
 
 def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_reference, noise=None,
-             friction=True, dt_out=0.01, method="LSODA", rtol=1e-5, atol=1e-7, max_state=1e3,
+             friction=True, dt_out=0.01, method="auto", rtol=1e-5, atol=1e-7, max_state=1e3,
              jacobian=None, max_step=None, progress=None):
     """Simulate the nonlinear manipulator in closed loop with a linear controller.
 
@@ -297,9 +301,18 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     if noise is not None and noise.values.shape[1] != nj:
         raise SimulationError(f"noise: expected {nj} channels, found {noise.values.shape[1]}")
     progress = progress if progress is not None else Progress(enabled=False)
+    if method not in _METHODS:
+        raise SimulationError(f"method: expected one of {', '.join(map(repr, _METHODS))}, found {method!r}")
+    fallback = None
+    if method in ("auto", "compiled"):
+        reason = _compiled_setup.unsupported_reason(robot, reference, jacobian, nj)
+        if method == "compiled" and reason is not None:
+            raise SimulationError(f"method: 'compiled' cannot run this simulation: {reason}")
+        method, fallback = ("compiled", None) if reason is None else ("LSODA", reason)
     exponential = method == "exprb32"
     if jacobian is None:
-        jacobian = ("exact" if callable(getattr(robot, "jacobian", None)) else "fd") if exponential else "mechanical"
+        jacobian = ("exact" if callable(getattr(robot, "jacobian", None)) else "fd") if exponential \
+            else ("fd" if method == "compiled" else "mechanical")
     if jacobian not in ("exact", "mechanical", "fd"):
         raise SimulationError(f"jacobian: expected 'exact', 'mechanical' or 'fd', found {jacobian!r}")
     if exponential and jacobian == "mechanical":
@@ -309,14 +322,18 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     if not max_step > 0:
         raise SimulationError(f"max_step: expected a number > 0, found {max_step!r}")
 
-    fd = robot.forward_dynamics
-    robot_jacobian = _robot_jacobian(robot, jacobian, friction, x0)
     n_sample = noise.sample_time if noise is not None else None
     # segments end at the noise and controller samples, and at least every 0.1 s: the
     # divergence check runs at segment ends (cheaper than a solver event at every step)
     bounds = _boundaries(t_final, n_sample, kdt if kdt > 0 else None, _MAX_SEGMENT)
     n_out = int(math.floor(t_final / dt_out + 1e-9)) + 1
     t_grid = np.arange(n_out) * dt_out
+    if method == "compiled":
+        return _simulate_compiled(robot, reference, noise, (Ak, Bk, Ck, Dk, kdt), x0, bounds, t_grid, dt_out,
+                                  friction=friction, rtol=rtol, atol=atol, max_state=max_state, max_step=max_step,
+                                  progress=progress, t_wall=t_wall)
+    fd = robot.forward_dynamics
+    robot_jacobian = _robot_jacobian(robot, jacobian, friction, x0)
     X_out = np.empty((n_out, nr))
     tau_out = np.empty((n_out, nj))
     zero_noise = np.zeros(nj)
@@ -418,15 +435,56 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
 
     n_done = i_out
     t = t_grid[:n_done]
-    X = X_out[:n_done]
-    ref = reference(t).T if n_done else np.zeros((0, nj))
-    nz = noise(t).T if (noise is not None and n_done) else np.zeros((n_done, nj))
+    if fallback is not None:
+        counts["fallback_reason"] = fallback
     stats = dict(counts, method=method, jacobian=jacobian, rtol=rtol, atol=atol, wall_time=time.perf_counter() - t_wall,
                  simulated_time=float(t[-1]) if n_done else 0.0, n_modes=nm,
                  controller="continuous" if continuous else f"discrete, dt={kdt:g}")
+    return _result(t_grid[:n_done], X_out[:n_done], tau_out[:n_done], reference, noise, nj, ndof, diverged, stats)
+
+
+def _result(t, X, tau, reference, noise, nj, ndof, diverged, stats):
+    """The SimulationResult of states X and torques tau on the output times t."""
+    n_done = t.size
+    ref = reference(t).T if n_done else np.zeros((0, nj))
+    nz = noise(t).T if (noise is not None and n_done) else np.zeros((n_done, nj))
     return SimulationResult(t=t, theta=X[:, :nj], q=X[:, nj:ndof], dtheta=X[:, ndof:ndof + nj],
-                            dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=tau_out[:n_done],
-                            diverged=diverged, stats=stats)
+                            dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=tau, diverged=diverged, stats=stats)
+
+
+def _simulate_compiled(robot, reference, noise, controller, x0, bounds, t_grid, dt_out, *, friction, rtol, atol,
+                       max_state, max_step, progress, t_wall):
+    """``simulate(method="compiled")``: all segments in one call of :func:`_compiled.integrate`."""
+    Ak, Bk, Ck, Dk, kdt = controller
+    nj, nk = Ck.shape[0], Ak.shape[0]
+    ndof = x0.size // 2
+    n_out = t_grid.size
+    continuous = kdt == 0.0
+    starts = bounds[:-1]
+    seg_noise = np.array([noise(a) for a in starts]) if noise is not None else np.zeros((starts.size, nj))
+    # the same sample rule as the segment loop of simulate
+    seg_sample = np.zeros(starts.size, bool) if continuous else np.abs(starts / kdt - np.round(starts / kdt)) < 1e-6
+    seg_end = np.minimum(n_out, np.ceil(bounds[1:] / dt_out - 1e-9).astype(np.int64))
+    seg_end[-1] = n_out
+    z0 = np.concatenate([x0, np.zeros(nk)]) if continuous else x0
+    X_out, tau_out, info = _compiled_setup.run(
+        robot, reference, z0=z0, xk0=np.zeros(nk), ctrl=(Ak, Bk, Ck, Dk), continuous=continuous, bounds=bounds,
+        seg_noise=seg_noise, seg_ctrl_sample=seg_sample, seg_out_end=seg_end, t_grid=t_grid, friction=friction,
+        rtol=rtol, atol=atol, max_state=max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, bounds[-1]),
+        jac_age=_JAC_AGE)
+    if info["status"] == "step_underflow":
+        raise SimulationError(f"the integrator (compiled ROS34PW2) failed at t = {info['t_end']:g} s: step size "
+                              f"underflow")
+    diverged = info["status"] == "diverged"
+    n_done = info["n_written"]
+    progress.update(t_grid[n_done - 1] if n_done else 0.0, bounds[-1], " s")
+    stats = dict(nfev=info["nfev"], njev=info["njev"], nlu=info["nlu"], steps=info["steps"],
+                 rejected=info["rejected"], segments=int(np.searchsorted(bounds, info["t_end"], side="left")),
+                 method="compiled", integrator="ROS34PW2", jacobian="fd", jac_age=_JAC_AGE, rtol=rtol, atol=atol,
+                 compile_time=info["compile_time"], wall_time=time.perf_counter() - t_wall,
+                 simulated_time=float(t_grid[n_done - 1]) if n_done else 0.0, n_modes=ndof - nj,
+                 controller="continuous" if continuous else f"discrete, dt={kdt:g}")
+    return _result(t_grid[:n_done], X_out[:n_done], tau_out[:n_done], reference, noise, nj, ndof, diverged, stats)
 
 
 def _robot_jacobian(robot, kind, friction, x0):

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["paper_reference", "paper_initial_state", "BandLimitedNoise", "band_limited_noise",
-           "PAPER_NOISE_POWER", "PAPER_NOISE_SAMPLE_TIME"]
+           "SinusoidalReference", "PAPER_REFERENCE", "PAPER_NOISE_POWER", "PAPER_NOISE_SAMPLE_TIME"]
 
 #: Noise power of the paper's band-limited white noise block (rad^2 s).
 PAPER_NOISE_POWER = 1e-5
@@ -47,6 +47,66 @@ def paper_reference(t):
         return np.array([0.2 * math.sin(t / 10.0), 0.1 * math.sin(t / 3.0), 0.3 * math.cos(t / 5.0)])
     t = np.asarray(t, float)
     return np.vstack([0.2 * np.sin(t / 10.0), 0.1 * np.sin(t / 3.0), 0.3 * np.cos(t / 5.0)])
+
+
+@dataclass(frozen=True)
+class SinusoidalReference:
+    """Joint references as sums of sinusoids, ``theta_d,i(t) = offset_i + sum a sin(w t + phi)``.
+
+    A reference the compiled simulator (:mod:`lmihinf.sim._compiled`) represents exactly;
+    any other callable makes ``simulate(method="auto")`` fall back to LSODA.
+
+    Parameters
+    ----------
+    offset : (n_joints,) array_like
+        Constant part of each reference, rad.
+    terms : sequence of (joint, amplitude, omega, phase)
+        One sinusoid ``amplitude sin(omega t + phase)`` added to reference ``joint``
+        (rad, rad/s, rad).
+    """
+
+    offset: tuple
+    terms: tuple = ()
+
+    def __post_init__(self):
+        off = np.asarray(self.offset, float).ravel()
+        if off.size == 0 or not np.all(np.isfinite(off)):
+            raise ValueError(f"offset: expected finite numbers, one per joint, found {self.offset!r}")
+        terms = []
+        for k, term in enumerate(self.terms):
+            try:
+                joint, amp, omega, phase = term
+            except (TypeError, ValueError):
+                raise ValueError(f"terms[{k}]: expected (joint, amplitude, omega, phase), found {term!r}") from None
+            if int(joint) != joint or not 0 <= int(joint) < off.size:
+                raise ValueError(f"terms[{k}]: joint index expected in 0..{off.size - 1}, found {joint!r}")
+            vals = (float(amp), float(omega), float(phase))
+            if not all(math.isfinite(v) for v in vals):
+                raise ValueError(f"terms[{k}]: expected finite amplitude, omega and phase, found {term!r}")
+            terms.append((int(joint),) + vals)
+        object.__setattr__(self, "offset", tuple(off.tolist()))
+        object.__setattr__(self, "terms", tuple(terms))
+
+    def arrays(self):
+        """(offset, joint, amplitude, omega, phase) as arrays (the compiled kernels' input)."""
+        cols = list(zip(*self.terms)) if self.terms else [(), (), (), ()]
+        return (np.array(self.offset, float), np.array(cols[0], np.int64), np.array(cols[1], float),
+                np.array(cols[2], float), np.array(cols[3], float))
+
+    def __call__(self, t):
+        """The references at time(s) t: (n_joints,) for a scalar, (n_joints, N) for an array."""
+        scalar = np.ndim(t) == 0
+        tt = np.atleast_1d(np.asarray(t, float))
+        out = np.repeat(np.array(self.offset, float)[:, None], tt.size, axis=1)
+        for joint, amp, omega, phase in self.terms:
+            out[joint] += amp * np.sin(omega * tt + phase)
+        return out[:, 0] if scalar else out
+
+
+#: :func:`paper_reference` as a :class:`SinusoidalReference` (equal to it to round-off:
+#: ``cos x`` is written ``sin(x + pi/2)``); ``simulate`` uses it for ``paper_reference``.
+PAPER_REFERENCE = SinusoidalReference((0.0, 0.0, 0.0), ((0, 0.2, 0.1, 0.0), (1, 0.1, 1.0 / 3.0, 0.0),
+                                                        (2, 0.3, 0.2, math.pi / 2)))
 
 
 def paper_initial_state(n_modes=2):

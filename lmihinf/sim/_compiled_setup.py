@@ -1,0 +1,130 @@
+"""Python side of the compiled simulator: availability, argument packing, the JIT call.
+
+This module does not import numba; :func:`load` imports :mod:`lmihinf.sim._compiled`
+(which does) on demand, so ``simulate`` works without numba.
+
+When the compiled path applies (``simulate(method="auto")`` picks it, ``"compiled"``
+requires it):
+
+* numba is importable;
+* the robot exposes its chain data (``robot.dynamics_data()``, as
+  :class:`lmihinf.models.SerialChain` does);
+* the reference is a :class:`SinusoidalReference` or :func:`paper_reference` itself (taken
+  as :data:`PAPER_REFERENCE`, equal to round-off) -- an arbitrary callable cannot be
+  evaluated inside compiled code without losing either speed or exactness, so it is not
+  approximated: "auto" falls back to LSODA;
+* the Jacobian option is None or "fd" (the compiled path differentiates its own compiled
+  dynamics).
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+
+import numpy as np
+
+from ._scenario import PAPER_REFERENCE, SinusoidalReference, paper_reference
+
+__all__ = ["load", "unsupported_reason", "run"]
+
+
+def load():
+    """The :mod:`lmihinf.sim._compiled` module, or None when numba is not importable."""
+    try:
+        return importlib.import_module("lmihinf.sim._compiled")
+    except ImportError:
+        return None
+
+
+def _sinusoids(reference):
+    if reference is paper_reference:
+        return PAPER_REFERENCE
+    return reference if isinstance(reference, SinusoidalReference) else None
+
+
+def unsupported_reason(robot, reference, jacobian, n_joints):
+    """Why the compiled path cannot run this simulation (a sentence), or None if it can."""
+    if not callable(getattr(robot, "dynamics_data", None)):
+        return f"robot {type(robot).__name__} does not expose dynamics_data() (chain arrays)"
+    ref = _sinusoids(reference)
+    if ref is None:
+        return ("reference is an arbitrary callable; only SinusoidalReference (or paper_reference) is "
+                "represented exactly in compiled code")
+    if len(ref.offset) != n_joints:
+        return f"reference has {len(ref.offset)} joints, the robot {n_joints}"
+    if jacobian not in (None, "fd"):
+        return f"jacobian={jacobian!r}: the compiled path uses forward differences of its own dynamics ('fd')"
+    if load() is None:
+        return "numba is not importable (install the 'sim' extra: pip install lmihinf[sim])"
+    return None
+
+
+def _chain(data):
+    """The tuple the kernels take: ``Cm``'s lower triangle compressed by monomial.
+
+    Entries ``(q, j, v)``: ``M[low_i[q], low_j[q]] += v basis_j``. The Coriolis term needs
+    no ``Cd``: the kernel differentiates the monomials themselves (see
+    :func:`lmihinf.sim._compiled.chain_accel`).
+    """
+    nd = int(data["ndof"])
+    flat, col, val = data["m_flat"], data["m_col"], data["m_val"]
+    i, j = np.divmod(flat, nd)
+    lower = i >= j
+    pairs, q = np.unique(flat[lower], return_inverse=True)
+    low_i, low_j = np.divmod(pairs, nd)
+    col, val = col[lower], val[lower]
+    order = np.lexsort((q, col))
+    n_basis = data["picks"].shape[1]
+    ptr = np.searchsorted(col[order], np.arange(n_basis + 1))
+    as_int = lambda v: np.ascontiguousarray(v, dtype=np.int64)  # noqa: E731
+    return (data["lang"], data["qgen"], data["picks"], as_int(ptr), as_int(q[order]),
+            np.ascontiguousarray(val[order], dtype=float), as_int(low_i), as_int(low_j),
+            data["Kq"], data["Kt"], data["Fc"], data["Dq"], float(data["eps"]))
+
+
+def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_ctrl_sample, seg_out_end,
+        t_grid, friction, rtol, atol, max_state, max_step, h0, jac_age):
+    """Integrate all segments in one compiled call.
+
+    Returns
+    -------
+    X_out, tau_out : ndarray
+        Robot states and torques on the output grid (rows beyond ``n_written`` unset).
+    info : dict
+        ``status`` ("ok", "diverged", "step_underflow"), ``t_end``, ``h_next``,
+        ``n_written``, the counts (``nfev, njev, nlu, steps, rejected``) and
+        ``compile_time``: the wall time of the JIT compilation, or of loading the
+        compiled code from numba's disk cache (a zero-length run of the same kernel).
+    """
+    comp = load()
+    if comp is None:
+        raise ImportError("numba is not importable")
+    data = robot.dynamics_data()
+    chain = _chain(data)
+    ref = _sinusoids(reference).arrays()
+    ndof, nj = int(data["ndof"]), int(data["n_joints"])
+    f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
+    ctrl = tuple(f(M) for M in ctrl)
+    args = dict(friction=bool(friction), chain=chain, ctrl=ctrl, continuous=bool(continuous), ref=ref,
+                coef=comp.ROS34PW2, rtol=float(rtol), atol=float(atol), max_state=float(max_state),
+                max_step=float(max_step), h0=float(h0), jac_age=int(jac_age))
+    z0 = f(z0)
+    X_out = np.zeros((t_grid.size, 2 * ndof))
+    tau_out = np.zeros((t_grid.size, nj))
+    # the JIT compile (or the load from numba's cache) happens on the first call with
+    # these types: time it on an empty horizon, separately from the integration
+    t0 = time.perf_counter()
+    comp.integrate(z0, f(xk0), np.zeros(nj), f(bounds[:1]), np.zeros((0, nj)), np.zeros(0, np.bool_),
+                   np.zeros(0, np.int64), f(t_grid[:1]), X_out=np.zeros((1, 2 * ndof)), tau_out=np.zeros((1, nj)),
+                   counts=np.zeros(6, np.int64), **args)
+    compile_time = time.perf_counter() - t0
+    counts = np.zeros(6, np.int64)
+    status, t_end, h_next = comp.integrate(
+        z0, f(xk0), np.zeros(nj), f(bounds), f(seg_noise), np.ascontiguousarray(seg_ctrl_sample, np.bool_),
+        np.ascontiguousarray(seg_out_end, np.int64), f(t_grid), X_out=X_out, tau_out=tau_out, counts=counts, **args)
+    names = {comp.OK: "ok", comp.DIVERGED: "diverged", comp.STEP_UNDERFLOW: "step_underflow"}
+    info = dict(status=names[int(status)], t_end=float(t_end), h_next=float(h_next), n_written=int(counts[5]),
+                compile_time=compile_time)
+    info.update({k: int(v) for k, v in zip(("nfev", "njev", "nlu", "steps", "rejected"), counts[:5])})
+    return X_out, tau_out, info
