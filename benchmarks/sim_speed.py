@@ -3,19 +3,24 @@
 Designs the default controller (:data:`lmihinf.job.DEFAULT_WEIGHTS`; by the Riccati method so
 that the benchmark measures the simulator, not the LMI solver -- the two controllers solve
 the same problem to the same gamma), then simulates the paper's scenario (friction, noise
-seed 0) with each requested method in the same run and prints, per method, the wall time,
-the right-hand-side evaluations, segments and (exprb32) steps, rejected steps and matrix
-exponentials, the cost of one ``forward_dynamics`` call measured in the same run, the
-maximum |theta| and |q| difference to the first method over the common horizon, and the
-wall-time ratio of every method to the first one (per simulated second: the first method
-may run on a shorter horizon, ``--ref-t-final``; its wall time is then scaled by the
-horizons' ratio and the ratio flagged so).
+seed 0) with each requested method in the same run and prints, per method, the wall time
+(total, and without the JIT compile or cache load of "compiled", reported separately as
+``compile_time``), the right-hand-side evaluations, Jacobians, segments and the steps,
+rejected steps and LU factorizations or matrix exponentials where the method counts them,
+the cost of one ``forward_dynamics`` call measured in the same run, the maximum |theta|
+and |q| difference to the first method over the common horizon, and the wall-time ratio
+of every method to the first one (per simulated second: the first method may run on a
+shorter horizon, ``--ref-t-final``; its wall time is then scaled by the horizons' ratio and
+the ratio flagged so).
+
+Accuracy (``--accuracy-t-final T``, 0 to skip): every method is also run over the first T
+seconds and compared with LSODA at rtol 1e-10, atol 1e-12 (max |theta| and |q| errors).
 Writes ``benchmarks/results/sim_speed.json``.
 
 Usage::
 
-    python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--methods LSODA exprb32]
-        [--ref-t-final T] [--rtol R] [--atol A] [--out FILE]
+    python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--methods LSODA compiled]
+        [--ref-t-final T] [--accuracy-t-final 5] [--rtol R] [--atol A] [--out FILE]
 """
 
 import argparse
@@ -35,10 +40,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-final", type=float, default=100.0)
     ap.add_argument("--modes", type=int, default=4)
-    ap.add_argument("--methods", nargs="+", default=["LSODA", "exprb32"],
+    ap.add_argument("--methods", nargs="+", default=["LSODA", "compiled"],
                     help="simulate methods; the first is the reference of the ratios")
     ap.add_argument("--ref-t-final", type=float, default=None,
                     help="run the first method on this shorter horizon (its wall time scaled)")
+    ap.add_argument("--accuracy-t-final", type=float, default=5.0,
+                    help="horizon of the accuracy check against LSODA at rtol 1e-10 (0: skip)")
     ap.add_argument("--rtol", type=float, default=1e-5)
     ap.add_argument("--atol", type=float, default=1e-7)
     ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results" / "sim_speed.json"))
@@ -65,11 +72,15 @@ def main():
         sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method,
                        rtol=args.rtol, atol=args.atol)
         st = sim.stats
-        row = dict(method=method, t_final=T, modes=args.modes, wall_time=st["wall_time"],
+        compile_time = st.get("compile_time", 0.0)
+        row = dict(method=method, method_run=st["method"], t_final=T, modes=args.modes, wall_time=st["wall_time"],
                    wall_per_simulated_s=st["wall_time"] / T, target_wall_per_simulated_s=0.1,
-                   **{k: st[k] for k in ("nfev", "njev", "segments", "steps", "rejected", "nexpm", "jacobian",
-                                         "rtol", "atol") if k in st},
-                   forward_dynamics_us=t_call * 1e6, fraction_in_forward_dynamics=st["nfev"] * t_call / st["wall_time"],
+                   compile_time=compile_time, wall_time_excluding_compile=st["wall_time"] - compile_time,
+                   **{k: st[k] for k in ("integrator", "nfev", "njev", "nlu", "segments", "steps", "rejected", "nexpm",
+                                         "jacobian", "jac_age", "rtol", "atol") if k in st},
+                   forward_dynamics_us=t_call * 1e6,
+                   # the Python forward_dynamics; the compiled path evaluates its own kernel
+                   fraction_in_forward_dynamics=None if st["method"] == "compiled" else st["nfev"] * t_call / st["wall_time"],
                    diverged=sim.diverged, rms_error=sim.rms_error().tolist())
         if first is None:
             first = sim
@@ -78,12 +89,28 @@ def main():
             row["max_abs_theta_diff_to_first"] = float(np.abs(sim.theta[:n] - first.theta[:n]).max())
             row["max_abs_q_diff_to_first"] = float(np.abs(sim.q[:n] - first.q[:n]).max())
             row["wall_ratio_to_first"] = row["wall_per_simulated_s"] / rows[0]["wall_per_simulated_s"]
+            row["wall_ratio_to_first_excluding_compile"] = (row["wall_time_excluding_compile"] / T) / (
+                rows[0]["wall_time_excluding_compile"] / rows[0]["t_final"])
             row["ratio_scaled_from_shorter_horizon"] = T != rows[0]["t_final"]
         rows.append(row)
         print(json.dumps(row, default=_plain), flush=True)
+    accuracy = None
+    if args.accuracy_t_final > 0:
+        Ta = args.accuracy_t_final
+        kw = dict(t_final=Ta, noise=band_limited_noise(args.t_final, seed=0))
+        ref = simulate(robot_s, K, method="LSODA", rtol=1e-10, atol=1e-12, **kw)
+        accuracy = dict(t_final=Ta, reference="LSODA rtol 1e-10 atol 1e-12", reference_wall_time=ref.stats["wall_time"],
+                        runs=[])
+        for method in args.methods:
+            sim = simulate(robot_s, K, method=method, rtol=args.rtol, atol=args.atol, **kw)
+            accuracy["runs"].append(dict(method=method, max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
+                                         max_abs_q_error=float(np.abs(sim.q - ref.q).max()),
+                                         wall_time=sim.stats["wall_time"]))
+        print(json.dumps(accuracy, default=_plain), flush=True)
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows), indent=1, default=_plain) + "\n", encoding="utf-8")
+    out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows, accuracy=accuracy), indent=1, default=_plain)
+                   + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

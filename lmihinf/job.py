@@ -248,8 +248,8 @@ def _simulate(robot, K, *, t_final, seed, progress, label):
 
     noise = band_limited_noise(t_final, seed=seed, n_channels=robot.n_joints)
     progress.start(label)
-    sim = simulate(robot, K, t_final=t_final, noise=noise, method="LSODA", progress=progress)
-    progress.done(f"{sim.stats['segments']} segments, {sim.stats['nfev']} evaluations"
+    sim = simulate(robot, K, t_final=t_final, noise=noise, method="auto", progress=progress)
+    progress.done(f"{sim.stats['method']}, {sim.stats['segments']} segments, {sim.stats['nfev']} evaluations"
                   + (", DIVERGED" if sim.diverged else ""))
     return sim
 

@@ -3,7 +3,8 @@
 Public API
 ----------
 simulate             the nonlinear robot in closed loop with a linear (continuous or
-                     discrete, held) controller, segment by segment between noise samples
+                     discrete, held) controller, segment by segment between noise samples;
+                     compiled (numba, optional extra "sim") when available, else LSODA
 SimulationResult     trajectories on a uniform grid, with RMS/peak metrics and ``to_arrays``
 SimulationError      integrator failure or bad input
 paper_reference      the paper's joint references theta_d(t)
@@ -14,7 +15,8 @@ SinusoidalReference  references as sums of sinusoids (what the compiled simulato
 PAPER_REFERENCE      paper_reference as a SinusoidalReference
 Progress             the one-line stderr progress display of the long steps
 
-This package imports neither matplotlib nor sympy; the robot model is passed in.
+This package imports neither matplotlib nor sympy, and numba only when the compiled
+simulator runs; the robot model is passed in.
 """
 
 from ._closed_loop import SimulationError, SimulationResult, simulate

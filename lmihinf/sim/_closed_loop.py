@@ -12,16 +12,42 @@ The measurement noise is piecewise constant (a zero-order-held Gaussian sequence
 discrete controller's torque is piecewise constant too, so the right-hand side jumps at
 the noise and controller sample instants. The integration is therefore done segment by
 segment between those instants, each segment by an implicit-capable, error-controlled
-method: the closed loop is stiff (beam modes up to hundreds of rad/s, controller poles up
-to ~1e5 rad/s, the steep smoothed Coulomb friction around zero velocity), and a smooth
-right-hand side inside each segment keeps the step-size control honest. The default is
-``solve_ivp(method="LSODA")`` (ODEPACK: non-stiff Adams / stiff BDF, switched
-automatically; Petzold 1983): on 5 s of this loop (4 modes) it needed 34 500 right-hand-side
-evaluations against 39 000 for BDF and 79 000 for Radau IIA, with trajectories equal to 1e-6
-rad. The cost is set by the physics, not by the tolerances (relaxing rtol from 1e-5 to 1e-3
-saved < 30 %): the noise steps excite a lightly damped closed-loop beam mode near 1000 rad/s
-and the micro joints cross zero velocity, where the smoothed Coulomb law is steepest, many
-times per second -- about 1.8e4 evaluations per simulated second in the default job.
+method restarted at the segment start: the closed loop is stiff (beam modes up to about
+1300 rad/s, controller poles up to ~1e5 rad/s, the steep smoothed Coulomb friction around
+zero velocity), and a smooth right-hand side inside each segment keeps the step-size
+control honest. The cost is set by the physics, not by the tolerances (relaxing rtol
+from 1e-5 to 1e-3 saved < 30 % for LSODA): the noise steps excite lightly damped
+closed-loop beam modes and the micro joints oscillate at ~90 rad/s, reversing about 100
+times per second -- about 1e4 accepted steps per simulated second in the default job
+whatever the method.
+
+Methods (``method=``):
+
+``"compiled"`` -- :mod:`lmihinf.sim._compiled`: the chain dynamics, the closed loop and a
+Rosenbrock-W integrator (ROS34PW2, order 3, L-stable, Jacobian by forward differences of
+the compiled dynamics, reused over 30 steps) in numba, all segments in one compiled call.
+The per-step cost of Python (~50 us per right-hand side all-in, of which the chain's
+``forward_dynamics`` 26 us) is what made the simulation slow, not the step count: the
+compiled right-hand side costs ~1.5 us. Measured on the default job (4 modes, default
+controller, noise seed 0, rtol 1e-5, atol 1e-7; ``benchmarks/sim_speed.py``, both methods
+in one run on the shared 2-core machine): 100 s simulated in 11.7 s of integration (plus
+18.7 s of JIT compilation the first time, 0.2-0.4 s from numba's cache later) against
+0.83 s per simulated second for LSODA (7x); about 1e6 accepted steps and 4.8e6
+right-hand sides. On the first 5 s its error against a rtol-1e-10 LSODA solution is
+8.3e-6 rad (theta) and 5.8e-7 (q), LSODA's at the same tolerances 6.6e-6 and 4.6e-7.
+It needs numba (the
+``sim`` extra) and a robot that exposes its chain arrays (``robot.dynamics_data()``, as
+:class:`lmihinf.models.SerialChain`), and runs only references it represents exactly:
+:class:`SinusoidalReference` and :func:`paper_reference`.
+
+``"auto"`` (default) -- "compiled" when those conditions hold, else "LSODA"
+(``stats["fallback_reason"]`` says why); an arbitrary reference callable is never
+approximated.
+
+``"LSODA"`` -- ``solve_ivp(method="LSODA")`` (ODEPACK: non-stiff Adams / stiff BDF,
+switched automatically; Petzold 1983) per segment, any robot and reference: on 5 s of
+this loop (4 modes) it needed 34 500 right-hand-side evaluations against 39 000 for
+"BDF" and 79 000 for "Radau" (IIA), with trajectories equal to 1e-6 rad.
 
 The Jacobian given to a ``solve_ivp`` method only steers its Newton iteration (the accuracy
 is set by the error control): by default the "mechanical" one, exact in the linear
@@ -29,23 +55,25 @@ controller, the stiffness, the input matrix and the friction slopes, with the ma
 frozen at the current configuration -- one mass-matrix evaluation instead of ``2 ndof + 3``
 right-hand-side evaluations for finite differences (which remain available).
 
-``method="exprb32"`` integrates each segment by the adaptive exponential Rosenbrock scheme
+``"exprb32"`` integrates each segment by the adaptive exponential Rosenbrock scheme
 of :mod:`lmihinf.sim._exponential` (Hochbruck, Ostermann and Schweitzer 2009): the loop is
 linearized at every step with the exact Jacobian and its linear part -- the fast controller
 poles and the beam modes -- propagated by matrix exponentials, so stiffness costs nothing.
-It does not replace LSODA as the default, because on this loop the step size is not set by
-the stiffness but by the nonlinearity (measured, 4 modes, rtol 1e-5, atol 1e-7): about
-5000 steps per simulated second, two thirds of them with a micro joint inside the
-``|dtheta| < 5 eps`` band of the smoothed Coulomb law (the micro joints reverse about 100
-times per second and stick), the rest resolving the quadratic velocity terms of the
-~800 rad/s micro-joint oscillation; at ~0.35 ms per step (one exact Jacobian, two
-exponentials of order ~n, two right-hand sides) that is 2.5x LSODA's wall time
-(``benchmarks/results/sim_speed.json``) at 8x smaller error against a rtol-1e-10 reference.
+On this loop the step size is not set by the stiffness but by the nonlinearity (measured,
+4 modes, rtol 1e-5, atol 1e-7): about 5000 steps per simulated second, two thirds of them
+with a micro joint inside the ``|dtheta| < 5 eps`` band of the smoothed Coulomb law, the
+rest resolving the quadratic velocity terms of the ~800 rad/s micro-joint oscillation; at
+~0.35 ms per step (one exact Jacobian, two exponentials of order ~n, two right-hand sides)
+that is 2.5x LSODA's wall time at 8x smaller error against a rtol-1e-10 reference.
 
 References
 ----------
 M. Hochbruck, A. Ostermann, J. Schweitzer, "Exponential Rosenbrock-type methods", SIAM
 J. Numer. Anal. 47(1):786-803, 2009, doi:10.1137/080717717.
+
+J. Rang, L. Angermann, "New Rosenbrock W-methods of order 3 for partial differential
+algebraic equations of index 1", BIT Numer. Math. 45:761-787, 2005,
+doi:10.1007/s10543-005-0035-y.
 
 L. Petzold, "Automatic selection of methods for solving stiff and nonstiff systems of
 ordinary differential equations", SIAM J. Sci. Stat. Comput. 4(1):136-148, 1983,
@@ -103,10 +131,13 @@ class SimulationResult:
         True when the state left the bounded region and the run was stopped early (then
         ``t[-1] < t_final``).
     stats : dict
-        Wall time, number of segments, right-hand-side and Jacobian evaluations, method,
-        Jacobian kind; for "exprb32" also accepted and rejected steps and matrix
-        exponentials (``steps``, ``rejected``, ``nexpm``), for ``solve_ivp`` LU
-        decompositions (``nlu``).
+        Wall time, number of segments, right-hand-side and Jacobian evaluations, method
+        (the one that ran), Jacobian kind; for "exprb32" also accepted and rejected steps
+        and matrix exponentials (``steps``, ``rejected``, ``nexpm``), for ``solve_ivp`` LU
+        decompositions (``nlu``); for "compiled" ``steps``, ``rejected``, ``nlu``,
+        ``integrator``, ``jac_age`` and ``compile_time`` (the JIT compilation or the load
+        from numba's disk cache, part of ``wall_time``); ``fallback_reason`` when "auto"
+        could not run "compiled".
     """
 
     t: np.ndarray
@@ -243,6 +274,8 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         Initial robot state; default :func:`paper_initial_state` for the robot's modes.
     reference : callable
         ``reference(t) -> (n_joints,)`` desired joint angles (rad); default the paper's.
+        The "compiled" method runs only a :class:`SinusoidalReference` or
+        :func:`paper_reference` (anything else: "auto" uses LSODA).
     noise : BandLimitedNoise or None
         Measurement noise on each joint angle; None for noise-free.
     friction : bool
@@ -250,16 +283,23 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     dt_out : float
         Spacing of the output grid (s).
     method : str
-        "LSODA" (default), "Radau" or "BDF" (``solve_ivp``), or "exprb32": the
+        "auto" (default): "compiled" when numba is importable, the robot has
+        ``dynamics_data()`` and the reference is representable, else "LSODA".
+        "compiled": the numba ROS34PW2 integrator of :mod:`lmihinf.sim._compiled`
+        (raises SimulationError naming the missing condition). "LSODA", "Radau", "BDF"
+        (or another ``solve_ivp`` method): per segment by ``solve_ivp``. "exprb32": the
         exponential Rosenbrock integrator of :mod:`lmihinf.sim._exponential` (the stiff
-        linear part propagated exactly; needs an exact Jacobian).
+        linear part propagated exactly; needs an exact Jacobian). ``stats["method"]``
+        is the method that ran.
     rtol, atol : float
         Integrator tolerances (absolute in rad, rad/s and controller units).
     max_state : float
         The run stops, with ``diverged=True``, when ``max |x|`` (rad, rad/s) exceeds this
         at an output point (checked per segment; segments are at most 0.1 s long).
     jacobian : {None, "exact", "mechanical", "fd"}
-        The robot's Jacobian. For the ``solve_ivp`` methods it only steers the Newton
+        The robot's Jacobian. "compiled" takes forward differences of its own compiled
+        dynamics (None or "fd"; "auto" with another choice uses LSODA). For the
+        ``solve_ivp`` methods it only steers the Newton
         iteration (the accuracy is set by the error control); default "mechanical"
         (cheap: one mass-matrix evaluation): the mass matrix frozen at the current
         configuration, exact stiffness, input and friction slopes (needs the robot's
@@ -269,12 +309,13 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         else "fd" (forward differences of ``forward_dynamics``, batched when the robot
         supports it); "mechanical" is refused.
     max_step : float, optional
-        Largest step (s). Default: none for the ``solve_ivp`` methods, 1e-3 s for
+        Largest step (s). Default: none for "compiled" and the ``solve_ivp`` methods, 1e-3 s for
         "exprb32", whose error estimate samples the right-hand side only at the step's
         ends and can miss a joint velocity crossing zero and back inside a longer step
         (measured on the 4-mode manipulator: 1e-4 rad error instead of 1e-6 at rtol 1e-5).
     progress : Progress, optional
-        A progress display (``Progress(enabled=False)`` or None: silent).
+        A progress display (``Progress(enabled=False)`` or None: silent). "compiled"
+        runs the whole horizon in one call and reports once, at the end.
 
     Returns
     -------

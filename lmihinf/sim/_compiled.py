@@ -2,7 +2,15 @@ r"""Compiled (numba) closed-loop simulation: chain dynamics and a Rosenbrock-W i
 
 This module needs numba; :mod:`lmihinf.sim._compiled_setup` imports it only when the
 compiled path is chosen, so the package works without numba (``simulate`` then falls back
-to LSODA).
+to LSODA). Every kernel is ``@njit(cache=True)``: the first call in a fresh environment
+compiles (measured 18.7 s on the shared 2-core machine), later processes load the
+compiled code from numba's cache next to this file (0.2-0.4 s); ``simulate`` reports this
+as ``stats["compile_time"]``, inside ``stats["wall_time"]``. The small kernels called
+per evaluation (monomials, Cholesky, reference, torque, the chain itself) are inlined
+into their callers: a call between numba functions passes every array as a struct with
+reference counting, and inlining took the closed-loop right-hand side from 2.03 to
+1.55 us (same process, alternating runs); inlining the right-hand side and the linear
+solves too gained another 7 % but cost 10 s more compile time.
 
 Dynamics
 --------
@@ -12,14 +20,20 @@ the compile time does not depend on the model. With the configuration ``c = [the
 the rates ``r``, the generators ``g = [cos b; sin b; q]`` (``b = L_ang c``) and their
 monomials ``basis(g)``::
 
-    vec(M) = Cm basis,   vec(dM) = Cd basis    (dM[i, j, k] = dM_ij / dc_k)
-    Q_k    = 1/2 sum_ij dM[i, j, k] r_i r_j - sum_jl dM[k, j, l] r_j r_l
-             + [tau; -K_q q]_k - [K_theta dtheta + F_c tanh(dtheta / eps); D_q dq]_k
-    M acc  = Q                                 (Cholesky)
+    vec(M) = Cm basis,   dM/dt = Cm basisd,   basisd = d basis / dt along r
+    h      = dM/dt r - 1/2 grad_c(r^T M r)                  (Coriolis vector, = C(c, r) r)
+    M acc  = [tau; -K_q q] - h - [K_theta dtheta + F_c tanh(dtheta / eps); D_q dq]
 
-``Cm`` and ``Cd`` are passed as coordinate triplets of their nonzeros (380 and 1623 of
-49 x 47 and 343 x 47 for 4 modes), the Coriolis vector is accumulated straight from the
-``Cd`` triplets without forming ``dM``.
+One pass over the nonzeros of ``Cm``'s lower triangle (215 for 4 modes), compressed by
+monomial, gives ``M``, ``dM/dt`` and the quadratic forms ``s_j = r^T (Cm)_j r``; the
+gradient ``grad_c(r^T M r) = sum_j s_j grad basis_j`` is taken by reverse-mode
+differentiation through the monomials (products of at most three generators) and the
+generators. This is the chain's own formula (``_chain.forward_dynamics`` uses
+``vec(dM) = Cd basis`` with the symbolically differentiated ``Cd``, 1623 nonzeros); the
+two agree to 1e-13 relative (tests). ``M`` is factored by Cholesky. One evaluation of
+the chain costs 1.5 us (the Python ``forward_dynamics`` 26 us); the first version, which
+accumulated the Coriolis vector from the ``Cd`` triplets, 8 us, and 2.2 us with the
+merged Christoffel sums of ``Cd`` (1080 nonzeros against 215 here).
 
 The closed loop (state ``z = [x; xk]`` for a continuous controller, ``z = x`` for a
 discrete one whose torque is held between its samples)::
@@ -45,25 +59,49 @@ kept over several steps. In the transformed variables ``u_i`` of Hairer and Wann
 The coefficients ``a, c, m, mhat`` are derived at import from the published
 ``alpha, Gamma, b, bhat`` (no transformed numbers typed in). ``dF/dt`` is exact (the
 reference derivative through ``Dk`` and ``Bk``). ``J`` is exact in the controller
-(``Ak, Bk, Ck, Dk`` and ``dtau/dtheta = -Dk``) and ``d acc / d tau = M^-1 [I; 0]`` from
-the Cholesky factor, and uses forward differences of the compiled robot dynamics for
-``d acc / dx`` (``2 ndof`` evaluations). It is recomputed at every segment start (the
-right-hand side jumps there), after every rejected step and after ``jac_age`` accepted
-steps; ``W`` is factored (LU with partial pivoting) at every step.
+(``Ak, Bk, Ck, Dk`` and ``dtau/dtheta = -Dk``) and in ``d acc / d tau = M^-1 [I; 0]``
+(from the Cholesky factor), and takes ``d acc / dx`` by forward differences of the
+compiled chain (``2 ndof`` evaluations). It is recomputed at every segment start (the
+right-hand side jumps there), after ``jac_age`` accepted steps and from the second
+consecutive rejection of a step on. Because ``dc/dt = r`` exactly, the position block of
+``W`` is eliminated and only a system of order ``n - ndof`` (13 for the default loop
+instead of 20) is LU-factored, at every step.
 
-The error norm and step-size rule are those of ``scipy.integrate.solve_ivp``: the RMS of
-``err / (atol + rtol max(|z0|, |z1|))`` over all components, ``h_new = h min(5, max(0.2,
-0.9 err^(-1/3)))`` (no growth right after a rejection). Every step ends exactly on the
-output grid and on the segment ends (noise and controller samples, and every 0.1 s);
-at a segment start the integration restarts from the state reached with the last
-proposed step size and a fresh Jacobian. The run stops with the divergence flag when a
-state leaves ``max |x| <= max_state`` (robot part) or becomes non-finite after an accepted
-step, and with an error code when the step size underflows.
+The error norm is that of ``scipy.integrate.solve_ivp``, so rtol and atol mean the same
+as for "LSODA": the RMS over all components of ``err / (atol + rtol max(|z0|, |z1|))``.
+Step sizes: ``h_new = h min(5, max(0.2, 0.9 err^(-1/3)))``, capped by Gustafsson's
+predictive controller (as in Hairer's RODAS) after consecutive accepted steps and not
+increased right after a rejection. Every step ends exactly on the output grid and on the
+segment ends (noise and controller samples, and every 0.1 s); at a segment start the
+integration restarts from the state reached, with the last proposed step size and a fresh
+Jacobian. The run stops with the divergence flag when the robot state leaves
+``max |x| <= max_state`` or becomes non-finite after an accepted step (output points
+before it are kept), and with an error code when the step size underflows.
 
 Why this method (measured on the default job: 4-mode robot, the default controller of
-order 6 with poles up to 2e4 rad/s, friction, noise seed 0, rtol 1e-5, atol 1e-7, in one
-run on a shared 2-core machine; ``benchmarks/results/sim_speed.json``): see the numbers
-in :data:`MEASUREMENTS`.
+order 6 with poles up to 2e4 rad/s, friction, noise seed 0, rtol 1e-5, atol 1e-7, 5 s
+simulated, errors against a rtol-1e-10 solution, in one run on the shared machine):
+
+* Stiffness bites: accepted steps reach 0.3 ms while the friction layer has eigenvalues
+  to -3.6e4 and the controller a pole at -2e4 rad/s (``h lambda`` to -10), so an explicit
+  method would be step-limited by stability; ROS34PW2 is L-stable.
+* The step size is set by accuracy, not by the friction law: the component that limits
+  the step is the velocity of micro joint 2 (in 23 082 of 41 199 accepted steps; a modal
+  velocity in 8 724), an oscillation of amplitude ~90 rad/s whose error scale falls to
+  atol at every zero crossing. Without friction the loop needs more steps (65 789).
+* ROS34PW2 with the Jacobian every 30 steps: 0.58 s, 41 199 steps, 5 097 rejected,
+  201 669 right-hand-side evaluations, errors 9.1e-6 rad (theta) and 6.4e-7 (q); LSODA
+  (``solve_ivp``) at the same tolerances: 4.4 s, errors 6.6e-6 and 4.6e-7.
+* RODAS4 (Hairer and Wanner, order 4(3), a Rosenbrock method needing the exact Jacobian
+  every step) in the same kernel: 17 267 steps but 368 405 evaluations (14 per Jacobian),
+  0.95 s, errors 1.5e-6 and 1.1e-7. With its configuration columns kept for 3 steps:
+  0.69 s but errors 3.5e-6 and 1.3e-6 that its error estimate does not see (not a
+  W-method). ROS34PW2 keeps its order with any ``W``.
+* Jacobian reuse: a fresh Jacobian at every step cost 0.42 s per simulated second against
+  0.19 s with one every 10 steps, for 2 % more steps; refreshing it after every rejection
+  (rather than from the second in a row) took 247 363 instead of 201 669 evaluations.
+  The predictive controller cut the rejections from 5 097 to 2 802 (2.4 % fewer
+  evaluations, errors 8.3e-6 and 5.8e-7).
 
 References
 ----------
@@ -74,6 +112,10 @@ doi:10.1007/s10543-005-0035-y.
 E. Hairer, G. Wanner, "Solving Ordinary Differential Equations II: Stiff and
 Differential-Algebraic Problems", 2nd ed., Springer, 1996, Sec. IV.7,
 doi:10.1007/978-3-642-05221-7.
+
+K. Gustafsson, "Control theoretic techniques for stepsize selection in implicit
+Runge-Kutta methods", ACM Trans. Math. Softw. 20(4):496-517, 1994,
+doi:10.1145/198429.198437.
 """
 
 from __future__ import annotations
@@ -83,7 +125,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["chain_accel", "integrate", "ROS34PW2", "MEASUREMENTS"]
+__all__ = ["chain_accel", "make_work", "integrate", "ROS34PW2"]
 
 
 def _ros34pw2():
@@ -112,9 +154,6 @@ def _ros34pw2():
 #: (a, c, m, mhat, alpha_i, gamma_i, gamma, error exponent) of ROS34PW2 in transformed variables.
 ROS34PW2 = _ros34pw2()
 
-#: Filled in from the measurements quoted in the docstring (see _compiled_setup).
-MEASUREMENTS = None
-
 # a rejected step refreshes a Jacobian not taken at its start point only from this many
 # consecutive rejections on (measured, see the module docstring)
 _REFRESH_AFTER = 2
@@ -127,7 +166,7 @@ OK, DIVERGED, STEP_UNDERFLOW = 0, 1, 2
 
 
 # -- chain dynamics ---------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _monomials(c, r, chain, work):
     """Monomials of the generators at c, their time derivatives along r, and the generators.
 
@@ -168,7 +207,7 @@ def _monomials(c, r, chain, work):
         basisd[j] = pd
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cholesky_solve(L, b):
     """Solve L L^T x = b in place (b overwritten by x)."""
     n = L.shape[0]
@@ -184,7 +223,7 @@ def _cholesky_solve(L, b):
         b[i] = s / L[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cholesky(L):
     """Cholesky factor of the symmetric matrix whose lower triangle is in L, in place."""
     nd = L.shape[0]
@@ -203,7 +242,7 @@ def _cholesky(L):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def chain_accel(x, tau, friction, chain, work, acc, L):
     """Accelerations ``acc`` of the chain at state x and torques tau; L: Cholesky of M.
 
@@ -217,7 +256,7 @@ def chain_accel(x, tau, friction, chain, work, acc, L):
     lang, qgen, picks = chain[0], chain[1], chain[2]
     m_ptr, m_row, m_val, low_i, low_j = chain[3], chain[4], chain[5], chain[6], chain[7]
     Kq, Kt, Fc, Dq, eps = chain[8], chain[9], chain[10], chain[11], chain[12]
-    g, gd, basis, basisd, md, w, sq, gg = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7]
+    g, basis, basisd, md, w, sq, gg = work[0], work[2], work[3], work[4], work[5], work[6], work[7]
     nd = L.shape[0]
     nj = tau.shape[0]
     c = x[:nd]
@@ -307,7 +346,7 @@ make_work = njit(cache=True)(_make_work)
 
 
 # -- closed loop ----------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reference(t, ref, out, dout, derivative):
     """theta_d(t) (and its derivative if asked) from (offset, joint, amplitude, omega, phase)."""
     off, ch, amp, om, ph = ref
@@ -321,7 +360,7 @@ def _reference(t, ref, out, dout, derivative):
             dout[ch[k]] += amp[k] * om[k] * math.cos(arg)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, derivative=False):
     """tau = Ck xk + Dk e for a continuous controller (e from z), the held torque otherwise."""
     Ak, Bk, Ck, Dk = ctrl
@@ -707,15 +746,15 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
                     err += (d / sc) ** 2
                 err = math.sqrt(err / n)
             if not (good and err <= 1.0):
-                # rejected: smaller step, fresh Jacobian
+                # rejected: a smaller step
                 counts[4] += 1
                 if good and err == err:
                     fac = max(0.2, 0.9 * err ** (-err_exp))
                 else:
                     fac = 0.25
                 h = hh * fac
-                # a W-method keeps its order with any W: refresh J only if it is not
-                # already the Jacobian at this point
+                # a W-method keeps its order with any W: a stale J is refreshed only from
+                # the second rejection in a row on (the first is usually the nonlinearity)
                 n_rej += 1
                 if n_rej >= _REFRESH_AFTER and age > 0:
                     need_jac = True
