@@ -134,6 +134,19 @@ def test_compiled_matches_tight_lsoda_with_friction_and_noise(numba, robot2):
     assert np.abs(comp.q - ref.q).max() < 5 * np.abs(lsoda.q - ref.q).max() + 1e-9
 
 
+def test_compiled_handles_a_fast_controller(numba, arm):
+    # filtered PD with its pole at -1e5 rad/s, friction on: stiff beyond any explicit method
+    Kp, Kd, T = np.array([8.0, 0.4, 0.2]), np.array([3.0, 0.05, 0.03]), 1e-5
+    K = control.ss(-np.eye(3) / T, np.eye(3), np.diag(-Kd / T ** 2), np.diag(Kp + Kd / T))
+    kw = dict(t_final=0.3, x0=paper_initial_state(1), noise=band_limited_noise(1.0, seed=6), friction=True)
+    ref = simulate(arm, K, method="LSODA", rtol=1e-10, atol=1e-12, **kw)
+    comp = simulate(arm, K, method="compiled", **kw)
+    lsoda = simulate(arm, K, method="LSODA", **kw)
+    assert not comp.diverged
+    err_comp = np.abs(comp.theta - ref.theta).max()
+    assert err_comp < 5 * np.abs(lsoda.theta - ref.theta).max() + 1e-9, err_comp
+
+
 def test_compiled_divergence_stops_the_run(numba, arm):
     bad = control.ss(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), -50.0 * np.eye(3))
     sim = simulate(arm, bad, t_final=30.0, x0=paper_initial_state(1), friction=False, method="compiled",
