@@ -116,10 +116,10 @@ def test_compiled_discrete_controller_is_exact_and_held(numba, arm):
 
 
 def test_compiled_matches_tight_lsoda_with_friction_and_noise(numba, robot2):
-    # the manipulator (2 modes) under a PD loop, friction and noise; the first 0.3 s hold
+    # the manipulator (2 modes) under a PD loop, friction and noise; the first second holds
     # the large initial deflection and several micro-joint velocity reversals
     K = pd_controller()
-    kw = dict(t_final=0.3, noise=band_limited_noise(1.0, seed=4), friction=True)
+    kw = dict(t_final=1.0, noise=band_limited_noise(1.0, seed=4), friction=True)
     ref = simulate(robot2, K, method="LSODA", rtol=1e-10, atol=1e-12, **kw)
     tight = simulate(robot2, K, method="compiled", rtol=1e-10, atol=1e-12, **kw)
     # both tight: they agree to the tolerance level (a wrong term in the kernels would not)
@@ -129,7 +129,7 @@ def test_compiled_matches_tight_lsoda_with_friction_and_noise(numba, robot2):
     lsoda = simulate(robot2, K, method="LSODA", **kw)
     err_comp = np.abs(comp.theta - ref.theta).max()
     err_lsoda = np.abs(lsoda.theta - ref.theta).max()
-    # same tolerances, error of the same order as LSODA's (measured ratios 1.4 for theta, 2.2 for q)
+    # same tolerances, error of the same order as LSODA's (measured ratios 1.4 for theta, 2.1 for q)
     assert err_comp < 5 * err_lsoda + 1e-9, (err_comp, err_lsoda)
     assert np.abs(comp.q - ref.q).max() < 5 * np.abs(lsoda.q - ref.q).max() + 1e-9
 

@@ -30,10 +30,11 @@ The per-step cost of Python (~50 us per right-hand side all-in, of which the cha
 ``forward_dynamics`` 26 us) is what made the simulation slow, not the step count: the
 compiled right-hand side costs ~1.5 us. Measured on the default job (4 modes, default
 controller, noise seed 0, rtol 1e-5, atol 1e-7; ``benchmarks/sim_speed.py``, both methods
-in one run on the shared 2-core machine): 100 s simulated in 11.7 s of integration (plus
-18.7 s of JIT compilation the first time, 0.2-0.4 s from numba's cache later) against
-0.83 s per simulated second for LSODA (7x); about 1e6 accepted steps and 4.8e6
-right-hand sides. On the first 5 s its error against a rtol-1e-10 LSODA solution is
+in one run on the shared 2-core machine, ``benchmarks/results/sim_speed.json``): 100 s
+simulated in 12.8 s of integration plus 0.24 s loading numba's cache (18.7 s of JIT
+compilation the first time) against 0.93 s per simulated second for LSODA (7.3x; 11.7 s
+against 0.83 s in a run under lighter load); 1.02e6 accepted steps, 6.9e4 rejected,
+4.8e6 right-hand sides. On the first 5 s its error against a rtol-1e-10 LSODA solution is
 8.3e-6 rad (theta) and 5.8e-7 (q), LSODA's at the same tolerances 6.6e-6 and 4.6e-7.
 It needs numba (the
 ``sim`` extra) and a robot that exposes its chain arrays (``robot.dynamics_data()``, as
