@@ -12,16 +12,43 @@ The measurement noise is piecewise constant (a zero-order-held Gaussian sequence
 discrete controller's torque is piecewise constant too, so the right-hand side jumps at
 the noise and controller sample instants. The integration is therefore done segment by
 segment between those instants, each segment by an implicit-capable, error-controlled
-method: the closed loop is stiff (beam modes up to hundreds of rad/s, controller poles up
-to ~1e5 rad/s, the steep smoothed Coulomb friction around zero velocity), and a smooth
-right-hand side inside each segment keeps the step-size control honest. The default is
-``solve_ivp(method="LSODA")`` (ODEPACK: non-stiff Adams / stiff BDF, switched
-automatically; Petzold 1983): on 5 s of this loop (4 modes) it needed 34 500 right-hand-side
-evaluations against 39 000 for BDF and 79 000 for Radau IIA, with trajectories equal to 1e-6
-rad. The cost is set by the physics, not by the tolerances (relaxing rtol from 1e-5 to 1e-3
-saved < 30 %): the noise steps excite a lightly damped closed-loop beam mode near 1000 rad/s
-and the micro joints cross zero velocity, where the smoothed Coulomb law is steepest, many
-times per second -- about 1.8e4 evaluations per simulated second in the default job.
+method restarted at the segment start: the closed loop is stiff (beam modes up to about
+1300 rad/s, controller poles up to ~1e5 rad/s, the steep smoothed Coulomb friction around
+zero velocity), and a smooth right-hand side inside each segment keeps the step-size
+control honest. The cost is set by the physics, not by the tolerances (relaxing rtol
+from 1e-5 to 1e-3 saved < 30 % for LSODA): the noise steps excite lightly damped
+closed-loop beam modes and the micro joints oscillate at ~90 rad/s, reversing about 100
+times per second -- about 1e4 accepted steps per simulated second in the default job
+whatever the method.
+
+Methods (``method=``):
+
+``"compiled"`` -- :mod:`lmihinf.sim._compiled`: the chain dynamics, the closed loop and a
+Rosenbrock-W integrator (ROS34PW2, order 3, L-stable, Jacobian by forward differences of
+the compiled dynamics, reused over 30 steps) in numba, all segments in one compiled call.
+The per-step cost of Python (~50 us per right-hand side all-in, of which the chain's
+``forward_dynamics`` 26 us) is what made the simulation slow, not the step count: the
+compiled right-hand side costs ~1.5 us. Measured on the default job (4 modes, default
+controller, noise seed 0, rtol 1e-5, atol 1e-7; ``benchmarks/sim_speed.py``, both methods
+in one run on the shared 2-core machine, ``benchmarks/results/sim_speed.json``): 100 s
+simulated in 12.8 s of integration plus 0.24 s loading numba's cache (18.7 s of JIT
+compilation the first time) against 0.93 s per simulated second for LSODA (7.3x; 11.7 s
+against 0.83 s in a run under lighter load); 1.02e6 accepted steps, 6.9e4 rejected,
+4.8e6 right-hand sides. On the first 5 s its error against a rtol-1e-10 LSODA solution is
+8.3e-6 rad (theta) and 5.8e-7 (q), LSODA's at the same tolerances 6.6e-6 and 4.6e-7.
+It needs numba (the
+``sim`` extra) and a robot that exposes its chain arrays (``robot.dynamics_data()``, as
+:class:`lmihinf.models.SerialChain`), and runs only references it represents exactly:
+:class:`SinusoidalReference` and :func:`paper_reference`.
+
+``"auto"`` (default) -- "compiled" when those conditions hold, else "LSODA"
+(``stats["fallback_reason"]`` says why); an arbitrary reference callable is never
+approximated.
+
+``"LSODA"`` -- ``solve_ivp(method="LSODA")`` (ODEPACK: non-stiff Adams / stiff BDF,
+switched automatically; Petzold 1983) per segment, any robot and reference: on 5 s of
+this loop (4 modes) it needed 34 500 right-hand-side evaluations against 39 000 for
+"BDF" and 79 000 for "Radau" (IIA), with trajectories equal to 1e-6 rad.
 
 The Jacobian given to a ``solve_ivp`` method only steers its Newton iteration (the accuracy
 is set by the error control): by default the "mechanical" one, exact in the linear
@@ -29,23 +56,25 @@ controller, the stiffness, the input matrix and the friction slopes, with the ma
 frozen at the current configuration -- one mass-matrix evaluation instead of ``2 ndof + 3``
 right-hand-side evaluations for finite differences (which remain available).
 
-``method="exprb32"`` integrates each segment by the adaptive exponential Rosenbrock scheme
+``"exprb32"`` integrates each segment by the adaptive exponential Rosenbrock scheme
 of :mod:`lmihinf.sim._exponential` (Hochbruck, Ostermann and Schweitzer 2009): the loop is
 linearized at every step with the exact Jacobian and its linear part -- the fast controller
 poles and the beam modes -- propagated by matrix exponentials, so stiffness costs nothing.
-It does not replace LSODA as the default, because on this loop the step size is not set by
-the stiffness but by the nonlinearity (measured, 4 modes, rtol 1e-5, atol 1e-7): about
-5000 steps per simulated second, two thirds of them with a micro joint inside the
-``|dtheta| < 5 eps`` band of the smoothed Coulomb law (the micro joints reverse about 100
-times per second and stick), the rest resolving the quadratic velocity terms of the
-~800 rad/s micro-joint oscillation; at ~0.35 ms per step (one exact Jacobian, two
-exponentials of order ~n, two right-hand sides) that is 2.5x LSODA's wall time
-(``benchmarks/results/sim_speed.json``) at 8x smaller error against a rtol-1e-10 reference.
+On this loop the step size is not set by the stiffness but by the nonlinearity (measured,
+4 modes, rtol 1e-5, atol 1e-7): about 5000 steps per simulated second, two thirds of them
+with a micro joint inside the ``|dtheta| < 5 eps`` band of the smoothed Coulomb law, the
+rest resolving the quadratic velocity terms of the ~800 rad/s micro-joint oscillation; at
+~0.35 ms per step (one exact Jacobian, two exponentials of order ~n, two right-hand sides)
+that is 2.5x LSODA's wall time at 8x smaller error against a rtol-1e-10 reference.
 
 References
 ----------
 M. Hochbruck, A. Ostermann, J. Schweitzer, "Exponential Rosenbrock-type methods", SIAM
 J. Numer. Anal. 47(1):786-803, 2009, doi:10.1137/080717717.
+
+J. Rang, L. Angermann, "New Rosenbrock W-methods of order 3 for partial differential
+algebraic equations of index 1", BIT Numer. Math. 45:761-787, 2005,
+doi:10.1007/s10543-005-0035-y.
 
 L. Petzold, "Automatic selection of methods for solving stiff and nonstiff systems of
 ordinary differential equations", SIAM J. Sci. Stat. Comput. 4(1):136-148, 1983,
@@ -62,6 +91,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._errors import LmihinfError
+from . import _compiled_setup
 from ._exponential import exprb32
 from ._progress import Progress
 from ._scenario import paper_initial_state, paper_reference
@@ -71,6 +101,9 @@ __all__ = ["simulate", "SimulationResult", "SimulationError"]
 _MAX_SEGMENT = 0.1
 _FIRST_STEP = 1e-3    # first trial step of "exprb32" (s); later segments start from the last proposal
 _EXPRB_MAX_STEP = 1e-3  # see simulate's max_step
+_JAC_AGE = 30  # "compiled": accepted steps between Jacobians (measured, see _compiled)
+_SOLVE_IVP = ("LSODA", "BDF", "Radau", "RK45", "RK23", "DOP853")
+_METHODS = ("auto", "compiled", "exprb32") + _SOLVE_IVP
 
 
 class SimulationError(LmihinfError, RuntimeError):
@@ -99,10 +132,13 @@ class SimulationResult:
         True when the state left the bounded region and the run was stopped early (then
         ``t[-1] < t_final``).
     stats : dict
-        Wall time, number of segments, right-hand-side and Jacobian evaluations, method,
-        Jacobian kind; for "exprb32" also accepted and rejected steps and matrix
-        exponentials (``steps``, ``rejected``, ``nexpm``), for ``solve_ivp`` LU
-        decompositions (``nlu``).
+        Wall time, number of segments, right-hand-side and Jacobian evaluations, method
+        (the one that ran), Jacobian kind; for "exprb32" also accepted and rejected steps
+        and matrix exponentials (``steps``, ``rejected``, ``nexpm``), for ``solve_ivp`` LU
+        decompositions (``nlu``); for "compiled" ``steps``, ``rejected``, ``nlu``,
+        ``integrator``, ``jac_age`` and ``compile_time`` (the JIT compilation or the load
+        from numba's disk cache, part of ``wall_time``); ``fallback_reason`` when "auto"
+        could not run "compiled".
     """
 
     t: np.ndarray
@@ -216,7 +252,7 @@ def _boundaries(t_final, *periods):
 
 
 def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_reference, noise=None,
-             friction=True, dt_out=0.01, method="LSODA", rtol=1e-5, atol=1e-7, max_state=1e3,
+             friction=True, dt_out=0.01, method="auto", rtol=1e-5, atol=1e-7, max_state=1e3,
              jacobian=None, max_step=None, progress=None):
     """Simulate the nonlinear manipulator in closed loop with a linear controller.
 
@@ -239,6 +275,8 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         Initial robot state; default :func:`paper_initial_state` for the robot's modes.
     reference : callable
         ``reference(t) -> (n_joints,)`` desired joint angles (rad); default the paper's.
+        The "compiled" method runs only a :class:`SinusoidalReference` or
+        :func:`paper_reference` (anything else: "auto" uses LSODA).
     noise : BandLimitedNoise or None
         Measurement noise on each joint angle; None for noise-free.
     friction : bool
@@ -246,16 +284,23 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     dt_out : float
         Spacing of the output grid (s).
     method : str
-        "LSODA" (default), "Radau" or "BDF" (``solve_ivp``), or "exprb32": the
+        "auto" (default): "compiled" when numba is importable, the robot has
+        ``dynamics_data()`` and the reference is representable, else "LSODA".
+        "compiled": the numba ROS34PW2 integrator of :mod:`lmihinf.sim._compiled`
+        (raises SimulationError naming the missing condition). "LSODA", "Radau", "BDF"
+        (or another ``solve_ivp`` method): per segment by ``solve_ivp``. "exprb32": the
         exponential Rosenbrock integrator of :mod:`lmihinf.sim._exponential` (the stiff
-        linear part propagated exactly; needs an exact Jacobian).
+        linear part propagated exactly; needs an exact Jacobian). ``stats["method"]``
+        is the method that ran.
     rtol, atol : float
         Integrator tolerances (absolute in rad, rad/s and controller units).
     max_state : float
         The run stops, with ``diverged=True``, when ``max |x|`` (rad, rad/s) exceeds this
         at an output point (checked per segment; segments are at most 0.1 s long).
     jacobian : {None, "exact", "mechanical", "fd"}
-        The robot's Jacobian. For the ``solve_ivp`` methods it only steers the Newton
+        The robot's Jacobian. "compiled" takes forward differences of its own compiled
+        dynamics (None or "fd"; "auto" with another choice uses LSODA). For the
+        ``solve_ivp`` methods it only steers the Newton
         iteration (the accuracy is set by the error control); default "mechanical"
         (cheap: one mass-matrix evaluation): the mass matrix frozen at the current
         configuration, exact stiffness, input and friction slopes (needs the robot's
@@ -265,12 +310,13 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         else "fd" (forward differences of ``forward_dynamics``, batched when the robot
         supports it); "mechanical" is refused.
     max_step : float, optional
-        Largest step (s). Default: none for the ``solve_ivp`` methods, 1e-3 s for
+        Largest step (s). Default: none for "compiled" and the ``solve_ivp`` methods, 1e-3 s for
         "exprb32", whose error estimate samples the right-hand side only at the step's
         ends and can miss a joint velocity crossing zero and back inside a longer step
         (measured on the 4-mode manipulator: 1e-4 rad error instead of 1e-6 at rtol 1e-5).
     progress : Progress, optional
-        A progress display (``Progress(enabled=False)`` or None: silent).
+        A progress display (``Progress(enabled=False)`` or None: silent). "compiled"
+        runs the whole horizon in one call and reports once, at the end.
 
     Returns
     -------
@@ -297,9 +343,18 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     if noise is not None and noise.values.shape[1] != nj:
         raise SimulationError(f"noise: expected {nj} channels, found {noise.values.shape[1]}")
     progress = progress if progress is not None else Progress(enabled=False)
+    if method not in _METHODS:
+        raise SimulationError(f"method: expected one of {', '.join(map(repr, _METHODS))}, found {method!r}")
+    fallback = None
+    if method in ("auto", "compiled"):
+        reason = _compiled_setup.unsupported_reason(robot, reference, jacobian, nj)
+        if method == "compiled" and reason is not None:
+            raise SimulationError(f"method: 'compiled' cannot run this simulation: {reason}")
+        method, fallback = ("compiled", None) if reason is None else ("LSODA", reason)
     exponential = method == "exprb32"
     if jacobian is None:
-        jacobian = ("exact" if callable(getattr(robot, "jacobian", None)) else "fd") if exponential else "mechanical"
+        jacobian = ("exact" if callable(getattr(robot, "jacobian", None)) else "fd") if exponential \
+            else ("fd" if method == "compiled" else "mechanical")
     if jacobian not in ("exact", "mechanical", "fd"):
         raise SimulationError(f"jacobian: expected 'exact', 'mechanical' or 'fd', found {jacobian!r}")
     if exponential and jacobian == "mechanical":
@@ -309,14 +364,18 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     if not max_step > 0:
         raise SimulationError(f"max_step: expected a number > 0, found {max_step!r}")
 
-    fd = robot.forward_dynamics
-    robot_jacobian = _robot_jacobian(robot, jacobian, friction, x0)
     n_sample = noise.sample_time if noise is not None else None
     # segments end at the noise and controller samples, and at least every 0.1 s: the
     # divergence check runs at segment ends (cheaper than a solver event at every step)
     bounds = _boundaries(t_final, n_sample, kdt if kdt > 0 else None, _MAX_SEGMENT)
     n_out = int(math.floor(t_final / dt_out + 1e-9)) + 1
     t_grid = np.arange(n_out) * dt_out
+    if method == "compiled":
+        return _simulate_compiled(robot, reference, noise, (Ak, Bk, Ck, Dk, kdt), x0, bounds, t_grid, dt_out,
+                                  friction=friction, rtol=rtol, atol=atol, max_state=max_state, max_step=max_step,
+                                  progress=progress, t_wall=t_wall)
+    fd = robot.forward_dynamics
+    robot_jacobian = _robot_jacobian(robot, jacobian, friction, x0)
     X_out = np.empty((n_out, nr))
     tau_out = np.empty((n_out, nj))
     zero_noise = np.zeros(nj)
@@ -418,15 +477,56 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
 
     n_done = i_out
     t = t_grid[:n_done]
-    X = X_out[:n_done]
-    ref = reference(t).T if n_done else np.zeros((0, nj))
-    nz = noise(t).T if (noise is not None and n_done) else np.zeros((n_done, nj))
+    if fallback is not None:
+        counts["fallback_reason"] = fallback
     stats = dict(counts, method=method, jacobian=jacobian, rtol=rtol, atol=atol, wall_time=time.perf_counter() - t_wall,
                  simulated_time=float(t[-1]) if n_done else 0.0, n_modes=nm,
                  controller="continuous" if continuous else f"discrete, dt={kdt:g}")
+    return _result(t_grid[:n_done], X_out[:n_done], tau_out[:n_done], reference, noise, nj, ndof, diverged, stats)
+
+
+def _result(t, X, tau, reference, noise, nj, ndof, diverged, stats):
+    """The SimulationResult of states X and torques tau on the output times t."""
+    n_done = t.size
+    ref = reference(t).T if n_done else np.zeros((0, nj))
+    nz = noise(t).T if (noise is not None and n_done) else np.zeros((n_done, nj))
     return SimulationResult(t=t, theta=X[:, :nj], q=X[:, nj:ndof], dtheta=X[:, ndof:ndof + nj],
-                            dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=tau_out[:n_done],
-                            diverged=diverged, stats=stats)
+                            dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=tau, diverged=diverged, stats=stats)
+
+
+def _simulate_compiled(robot, reference, noise, controller, x0, bounds, t_grid, dt_out, *, friction, rtol, atol,
+                       max_state, max_step, progress, t_wall):
+    """``simulate(method="compiled")``: all segments in one call of :func:`_compiled.integrate`."""
+    Ak, Bk, Ck, Dk, kdt = controller
+    nj, nk = Ck.shape[0], Ak.shape[0]
+    ndof = x0.size // 2
+    n_out = t_grid.size
+    continuous = kdt == 0.0
+    starts = bounds[:-1]
+    seg_noise = np.array([noise(a) for a in starts]) if noise is not None else np.zeros((starts.size, nj))
+    # the same sample rule as the segment loop of simulate
+    seg_sample = np.zeros(starts.size, bool) if continuous else np.abs(starts / kdt - np.round(starts / kdt)) < 1e-6
+    seg_end = np.minimum(n_out, np.ceil(bounds[1:] / dt_out - 1e-9).astype(np.int64))
+    seg_end[-1] = n_out
+    z0 = np.concatenate([x0, np.zeros(nk)]) if continuous else x0
+    X_out, tau_out, info = _compiled_setup.run(
+        robot, reference, z0=z0, xk0=np.zeros(nk), ctrl=(Ak, Bk, Ck, Dk), continuous=continuous, bounds=bounds,
+        seg_noise=seg_noise, seg_ctrl_sample=seg_sample, seg_out_end=seg_end, t_grid=t_grid, friction=friction,
+        rtol=rtol, atol=atol, max_state=max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, bounds[-1]),
+        jac_age=_JAC_AGE)
+    if info["status"] == "step_underflow":
+        raise SimulationError(f"the integrator (compiled ROS34PW2) failed at t = {info['t_end']:g} s: step size "
+                              f"underflow")
+    diverged = info["status"] == "diverged"
+    n_done = info["n_written"]
+    progress.update(t_grid[n_done - 1] if n_done else 0.0, bounds[-1], " s")
+    stats = dict(nfev=info["nfev"], njev=info["njev"], nlu=info["nlu"], steps=info["steps"],
+                 rejected=info["rejected"], segments=int(np.searchsorted(bounds, info["t_end"], side="left")),
+                 method="compiled", integrator="ROS34PW2", jacobian="fd", jac_age=_JAC_AGE, rtol=rtol, atol=atol,
+                 compile_time=info["compile_time"], wall_time=time.perf_counter() - t_wall,
+                 simulated_time=float(t_grid[n_done - 1]) if n_done else 0.0, n_modes=ndof - nj,
+                 controller="continuous" if continuous else f"discrete, dt={kdt:g}")
+    return _result(t_grid[:n_done], X_out[:n_done], tau_out[:n_done], reference, noise, nj, ndof, diverged, stats)
 
 
 def _robot_jacobian(robot, kind, friction, x0):
