@@ -196,3 +196,27 @@ def test_auto_falls_back_to_lsoda_without_numba(arm, monkeypatch):
     assert sim.stats["method"] == "LSODA" and "numba" in sim.stats["fallback_reason"]
     with pytest.raises(SimulationError, match="numba is not importable"):
         simulate(arm, pd_controller(), t_final=0.2, x0=paper_initial_state(1), method="compiled")
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_compiled_chunks_do_not_change_the_result_and_report_progress(numba, robot2, monkeypatch, discrete):
+    K = pd_controller(0.05 if discrete else 0.0)
+    kw = dict(t_final=0.6, noise=band_limited_noise(1.0, seed=5), method="compiled")
+    monkeypatch.setattr(_compiled_setup, "_CHUNKS", 1)
+    one = simulate(robot2, K, **kw)
+    monkeypatch.setattr(_compiled_setup, "_CHUNKS", 100)
+    seen = []
+
+    class Recorder:
+        def update(self, t, total, unit):
+            seen.append(t)
+
+    many = simulate(robot2, K, progress=Recorder(), **kw)
+    np.testing.assert_array_equal(many.theta, one.theta)
+    np.testing.assert_array_equal(many.tau, one.tau)
+    for k in ("nfev", "steps", "rejected", "njev"):
+        assert many.stats[k] == one.stats[k]
+    # one report per segment here (fewer than 100 of them), increasing, then the final one
+    n_seg = 12 if discrete else 6
+    assert many.stats["segments"] == n_seg and len(seen) == n_seg + 1 and np.all(np.diff(seen[:-1]) > 0)
+    np.testing.assert_allclose(seen[-2:], 0.6, rtol=1e-12)

@@ -316,7 +316,7 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         (measured on the 4-mode manipulator: 1e-4 rad error instead of 1e-6 at rtol 1e-5).
     progress : Progress, optional
         A progress display (``Progress(enabled=False)`` or None: silent). "compiled"
-        runs the whole horizon in one call and reports once, at the end.
+        reports between its compiled calls (at most 100 per simulation).
 
     Returns
     -------
@@ -513,7 +513,7 @@ def _simulate_compiled(robot, reference, noise, controller, x0, bounds, t_grid, 
         robot, reference, z0=z0, xk0=np.zeros(nk), ctrl=(Ak, Bk, Ck, Dk), continuous=continuous, bounds=bounds,
         seg_noise=seg_noise, seg_ctrl_sample=seg_sample, seg_out_end=seg_end, t_grid=t_grid, friction=friction,
         rtol=rtol, atol=atol, max_state=max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, bounds[-1]),
-        jac_age=_JAC_AGE)
+        jac_age=_JAC_AGE, on_chunk=lambda t: progress.update(t, bounds[-1], " s"))
     if info["status"] == "step_underflow":
         raise SimulationError(f"the integrator (compiled ROS34PW2) failed at t = {info['t_end']:g} s: step size "
                               f"underflow")

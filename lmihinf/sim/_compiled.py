@@ -579,9 +579,11 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     Parameters
     ----------
     z0 : (n,) float array
-        Initial integrated state ([x; xk] continuous, x discrete).
+        Initial integrated state ([x; xk] continuous, x discrete); overwritten with the
+        final one.
     xk0, tau_held0 : float arrays
-        Discrete controller state and held torque (unused for a continuous controller).
+        Discrete controller state and held torque (unused for a continuous controller);
+        overwritten with the final ones.
     bounds : (S + 1,) float array
         Segment ends.
     seg_noise : (S, n_joints) float array
@@ -596,7 +598,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     X_out, tau_out : (N, 2 ndof), (N, n_joints) float arrays
         Filled with the robot state and torque at the output times.
     counts : (6,) int64 array
-        Filled with [nfev, njev, nlu, steps, rejected, outputs written].
+        Incremented by [nfev, njev, nlu, steps, rejected, outputs written].
 
     Returns
     -------
@@ -806,5 +808,9 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
                 i_out += 1
         if status != OK:
             break
-    counts[5] = i_out
+    counts[5] += i_out
+    # the final state, for a caller that integrates the horizon in chunks
+    z0[:] = z
+    xk0[:] = xk
+    tau_held0[:] = tau_held
     return status, t, h

@@ -83,9 +83,19 @@ def _chain(data):
             data["Kq"], data["Kt"], data["Fc"], data["Dq"], float(data["eps"]))
 
 
+# compiled calls per simulation at most: the progress display's resolution (one call
+# costs ~1 us of overhead; the 100 s default job is 1000 segments)
+_CHUNKS = 100
+
+
 def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_ctrl_sample, seg_out_end,
-        t_grid, friction, rtol, atol, max_state, max_step, h0, jac_age):
-    """Integrate all segments in one compiled call.
+        t_grid, friction, rtol, atol, max_state, max_step, h0, jac_age, on_chunk=None, chunks=_CHUNKS):
+    """Integrate all segments by compiled calls, ``chunks`` of them at most.
+
+    The horizon is cut at segment ends into at most ``chunks`` runs of the compiled
+    integrator, which carries its state, step size and discrete-controller state from
+    one to the next (the result does not depend on the cut: each segment starts afresh),
+    so that ``on_chunk(t)`` can report progress in between.
 
     Returns
     -------
@@ -120,9 +130,23 @@ def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_c
                    counts=np.zeros(6, np.int64), **args)
     compile_time = time.perf_counter() - t0
     counts = np.zeros(6, np.int64)
-    status, t_end, h_next = comp.integrate(
-        z0, f(xk0), np.zeros(nj), f(bounds), f(seg_noise), np.ascontiguousarray(seg_ctrl_sample, np.bool_),
-        np.ascontiguousarray(seg_out_end, np.int64), f(t_grid), X_out=X_out, tau_out=tau_out, counts=counts, **args)
+    z, xk, tau_held = z0.copy(), f(xk0).copy(), np.zeros(nj)
+    bounds, seg_noise, t_grid = f(bounds), f(seg_noise), f(t_grid)
+    seg_ctrl_sample = np.ascontiguousarray(seg_ctrl_sample, np.bool_)
+    seg_out_end = np.ascontiguousarray(seg_out_end, np.int64)
+    n_seg = bounds.size - 1
+    per = max(1, -(-n_seg // max(1, int(chunks))))
+    status, t_end, h_next = comp.OK, float(bounds[0]), float(h0)
+    for s0 in range(0, n_seg, per):
+        s1 = min(n_seg, s0 + per)
+        j0 = int(counts[5])
+        status, t_end, h_next = comp.integrate(
+            z, xk, tau_held, bounds[s0:s1 + 1], seg_noise[s0:s1], seg_ctrl_sample[s0:s1], seg_out_end[s0:s1] - j0,
+            t_grid[j0:], X_out=X_out[j0:], tau_out=tau_out[j0:], counts=counts, **dict(args, h0=h_next))
+        if status != comp.OK:
+            break
+        if on_chunk is not None:
+            on_chunk(float(t_end))
     names = {comp.OK: "ok", comp.DIVERGED: "diverged", comp.STEP_UNDERFLOW: "step_underflow"}
     info = dict(status=names[int(status)], t_end=float(t_end), h_next=float(h_next), n_written=int(counts[5]),
                 compile_time=compile_time)
