@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields, replace as _replace
 
 __all__ = ["Settings", "DEFAULT_SETTINGS"]
 
-_CHOICES = {"lmi_controller_step": ("auto", "sequential", "decoupled", "change_of_variables")}
+_CHOICES = {"lmi_controller_step": ("auto", "certificates", "sequential", "decoupled", "change_of_variables")}
 
 
 @dataclass(frozen=True)
@@ -84,12 +84,17 @@ class Settings:
     lmi_rescale_passes : int
         How many re-scaled re-solves the LMI method may do when the solver reports an
         inaccurate solution or the result fails verification.
-    lmi_controller_step : {"auto", "sequential", "decoupled", "change_of_variables"}
+    lmi_controller_step : {"auto", "certificates", "sequential", "decoupled", "change_of_variables"}
         The controller LMI of the LMI method, in continuous time (discrete time always
         uses the full change-of-variables LMI). Each choice is a chain, cheapest first;
         a step that gives no verified controller hands the same backoff to the next one
         (recorded in ``stats["controller_step"]`` and ``stats["<step>_failed"]``):
 
+        * ``"certificates"``: the LMI with ``A_hat`` eliminated (below) at ``Y, X``
+          fixed to the elimination's ``R, S`` inflated by a fraction of the gap between
+          ``gamma_design`` and the SDP's level, which makes the coupling strict: only
+          ``C_hat`` and ``B_hat`` are sought (two SDPs with ``nu n`` and ``n ny``
+          unknowns); then ``"sequential"``;
         * ``"sequential"``: the LMI with ``A_hat`` eliminated (``D_K = 0``; see
           ``lmihinf.lmi._decoupled``) solved as two SDPs without its ``2n``-square
           coupling block: ``(Y, C_hat)`` with ``X`` fixed at the elimination's ``S``,
@@ -98,7 +103,7 @@ class Settings:
           blocks and the ``2n``-square coupling); then ``"change_of_variables"``;
         * ``"change_of_variables"``: the full ``(2n + nw + nz)``-square LMI only.
 
-        ``"auto"`` (default): ``"sequential"`` when the decoupled LMI's estimated cost per
+        ``"auto"`` (default): ``"certificates"`` when the decoupled LMI's estimated cost per
         iteration is under half the full one's (sum over the blocks of (size)^6; e.g.
         always for nw + nz <= n, never for the paper's plant, nw = nz = 16, where with
         the unit weights the decoupled LMI finds no margin at backoff 5e-3 and the full

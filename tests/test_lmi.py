@@ -125,8 +125,8 @@ def test_stiff_mixed_sensitivity_controller_verified():
     "sp211",
 ])
 def test_first_controller_solve_within_two_backoffs(name):
-    """The first controller step (the sequential one) succeeds at the first backoff and
-    achieves (1 + 2 backoff) gamma_opt, with no recovery.
+    """The first controller steps (certificates, then sequential) succeed at the first
+    backoff and achieve (1 + 2 backoff) gamma_opt, with no recovery.
 
     (On Ex. 2.11 the decoupled step's controller fails the stability test: the weight's
     pole at -1e-3 is below the test's threshold relative to its larger ||A_cl||.)
@@ -139,8 +139,10 @@ def test_first_controller_solve_within_two_backoffs(name):
         warnings.filterwarnings("ignore", message=".*polish gives", category=lmihinf.NumericalWarning)
         res = lmihinf.hinfsyn(P, method="lmi")
     ctrl = [s for s in res.stats["solves"] if s["phase"] != "elimination"]
-    # the sequential step at the first backoff (on Ex. 2.11 at the second bound of its ladder)
-    assert {s["phase"] for s in ctrl} == {"sequential"} and len(ctrl) <= (2 if name == "sp211" else 1), ctrl
+    # the cheapest steps at the first backoff, no recovery (on Ex. 2.11 the SDP's level is
+    # above gamma_design, so the certificates step has nothing to inflate)
+    assert {s["phase"] for s in ctrl} <= {"certificates", "sequential"}, ctrl
+    assert res.stats["controller_step"] == ("sequential" if name == "sp211" else "certificates")
     assert len({s["gamma"] for s in ctrl}) == 1
     assert_verified(res, P)
 
@@ -371,27 +373,30 @@ def test_sequential_decoupled_and_full_controller_steps_agree(name):
          "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),
          "singular6": lambda: examples.random_plant(6, 3, 2, 3, 2, rng=np.random.default_rng(2), regular=False)}[name]()
     out = {}
-    for step in ("sequential", "decoupled", "change_of_variables"):
+    for step in ("certificates", "sequential", "decoupled", "change_of_variables"):
         s = lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step=step)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", lmihinf.NumericalWarning)
             out[step] = lmihinf.hinfsyn(P, method="lmi", settings=s)
         assert_verified(out[step], P)
     for step, r in out.items():
-        assert r.stats["controller_step"] == step
-    for step in ("sequential", "decoupled"):
+        # at the infimum of the singular plant R, S degenerate: inflated, they leave no
+        # margin, and the chain moves on
+        expect = "sequential" if (step, name) == ("certificates", "singular6") else step
+        assert r.stats["controller_step"] == expect
+    for step in ("certificates", "sequential", "decoupled"):
         np.testing.assert_array_equal(out[step].K.D, 0.0)
         np.testing.assert_allclose(out[step].gamma_opt, out["change_of_variables"].gamma_opt, rtol=1e-12)
     for r in out.values():  # the full change-of-variables LMI holds at both solutions
         assert r.verification.lmi_margins["cov_main"] > 0
 
 
-def test_failed_sequential_step_falls_back_to_decoupled_at_same_backoff(monkeypatch):
+def test_failed_certificates_and_sequential_steps_fall_back_to_decoupled_at_same_backoff(monkeypatch):
     from lmihinf.lmi import _synthesize
 
     calls = []
 
-    def no_margin(*args):
+    def no_margin(*args, inflate=None):
         calls.append(args[1])
         return None, _synthesize.solve_decoupled(*args)[1], {}
 
@@ -401,21 +406,31 @@ def test_failed_sequential_step_falls_back_to_decoupled_at_same_backoff(monkeypa
         warnings.simplefilter("error", lmihinf.NumericalWarning)  # the designed order, not a recovery
         res = lmihinf.hinfsyn(P, method="lmi")
     assert res.stats["controller_step"] == "decoupled"
-    assert "no margin" in res.stats["sequential_failed"]
+    assert "no margin" in res.stats["sequential_failed"] and "no margin" in res.stats["certificates_failed"]
     phases = [s["phase"] for s in res.stats["solves"] if s["phase"] != "elimination"]
-    assert phases == ["sequential"] * 3 + ["decoupled"]          # the bound ladder, then the next step
+    # each step's ladder (two inflations, three bounds), then the next step
+    assert phases == ["certificates"] * 2 + ["sequential"] * 3 + ["decoupled"]
     gammas = {s["gamma"] for s in res.stats["solves"] if s["phase"] != "elimination"}
     assert len(gammas) == 1 and len(set(calls)) == 1              # at the same level
     assert_verified(res, P)
 
 
-def test_sequential_step_keeps_full_lmi_margin():
-    """The sequential solution satisfies the full change-of-variables LMI (both margins > 0)."""
+@pytest.mark.parametrize("step", ["certificates", "sequential"])
+def test_cheap_steps_keep_full_lmi_margin(step):
+    """The certificates and sequential solutions satisfy the full change-of-variables LMI
+    (both margins > 0); the certificates step inflates R, S by half the level gap first."""
     P = examples.random_plant(10, 3, 2, 3, 2, rng=np.random.default_rng(5))
-    res = lmihinf.hinfsyn(P, method="lmi", settings=lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step="sequential"))
+    res = lmihinf.hinfsyn(P, method="lmi", settings=lmihinf.DEFAULT_SETTINGS.replace(lmi_controller_step=step))
     m = res.verification.lmi_margins
-    assert res.stats["controller_step"] == "sequential"
+    assert res.stats["controller_step"] == step
     assert m["cov_main"] > 0 and m["cov_coupling"] > 0 and m["cov_t"] > 0
+    ctrl = [s for s in res.stats["solves"] if s["phase"] == step]
+    if step == "certificates":
+        gap = res.gamma_design / res.stats["gamma_opt_sdp"] - 1
+        assert 0 < gap < 2 * lmihinf.DEFAULT_SETTINGS.lmi_backoff
+        np.testing.assert_allclose(ctrl[0]["inflate"], 0.5 * gap, rtol=1e-12)
+    else:
+        assert ctrl[0]["inflate"] is None
     assert_verified(res, P)
 
 

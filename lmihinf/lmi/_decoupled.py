@@ -163,11 +163,12 @@ def _finish(b, gamma, X, Y, Bhat, Chat, t):
     return vals, dict(cov_main=min_eig(-main), cov_coupling=min_eig(cpl))
 
 
-def _half(bW, D11, DW, gamma, partner, rho, rho_k, settings, transposed):
+def _half(bW, D11, DW, gamma, partner, rho, rho_k, settings, transposed, fixed=None):
     """One half of the sequential step: the most interior ``(Zt, Kt)`` of one block.
 
     ``Zt`` (normalized ``Y`` or ``X``) must also exceed ``partner`` (the Schur complement
-    of the coupling with the other, fixed, certificate) by the same margin.
+    of the coupling with the other, fixed, certificate) by the same margin. With
+    ``fixed``, ``Zt`` is that matrix and only ``Kt`` is sought (``partner`` unused).
     """
     t0 = time.perf_counter()
     n = bW["A"].shape[0]
@@ -175,21 +176,23 @@ def _half(bW, D11, DW, gamma, partner, rho, rho_k, settings, transposed):
         A, B1, B2, C1, D11, D12 = bW["A"].T, bW["C1"].T, bW["C2"].T, bW["B1"].T, D11.T, DW.T
     else:
         A, B1, B2, C1, D12 = bW["A"], bW["B1"], bW["B2"], bW["C1"], DW
-    Zt = cp.Variable((n, n), symmetric=True)
+    Zt = cp.Variable((n, n), symmetric=True) if fixed is None else fixed
     Kt = cp.Variable((B2.shape[1], n))
     t = cp.Variable()
     blk = _state_feedback_block(A, B1, B2, C1, D11, D12, Zt, Kt, gamma)
     d = blk.shape[0]
-    cons = [blk << -t * np.eye(d), Zt - partner >> t * np.eye(n), cp.trace(Zt) <= rho,
-            cp.norm(cp.vec(Kt, order="F"), 2) <= rho_k]
+    cons = [blk << -t * np.eye(d), cp.norm(cp.vec(Kt, order="F"), 2) <= rho_k]
+    if fixed is None:
+        cons += [Zt - partner >> t * np.eye(n), cp.trace(Zt) <= rho]
     prob = cp.Problem(cp.Maximize(t), cons)
     info = solve(prob, settings, build_time=time.perf_counter() - t0)
-    if Zt.value is None or t.value is None:
+    if Kt.value is None or t.value is None:
         return None, None, None, info
-    return 0.5 * (Zt.value + Zt.value.T), Kt.value, float(t.value), info
+    Z = fixed if fixed is not None else 0.5 * (Zt.value + Zt.value.T)
+    return Z, Kt.value, float(t.value), info
 
 
-def solve_sequential(b, gamma, settings, weights, rho, rho_k):
+def solve_sequential(b, gamma, settings, weights, rho, rho_k, inflate=None):
     r"""The decoupled LMI solved in sequence, without its ``2n``-square coupling block.
 
     The cost of the decoupled step (and of the elimination SDP) is dominated by the
@@ -209,11 +212,20 @@ def solve_sequential(b, gamma, settings, weights, rho, rho_k):
     result is checked on the full change-of-variables LMI like :func:`solve_decoupled`'s;
     a failure falls back to it.
 
+    With ``inflate`` (the "certificates" step) neither certificate is sought: both are
+    fixed at the elimination's, inflated, ``Y = (1 + inflate) R``, ``X = (1 + inflate) S``
+    (normalized: ``(1 + inflate) I``), which makes the coupling strict, and only
+    ``C_hat`` and ``B_hat`` are sought -- two SDPs with ``nu n`` and ``n ny`` unknowns.
+    The projected LMIs (4.18), (4.19) hold at the inflated certificates only if
+    ``inflate`` is below the gap between ``gamma`` and the elimination's own level.
+
     Parameters
     ----------
     b, gamma, settings, weights, rho, rho_k
         As in :func:`solve_decoupled`; ``weights = (Lr, Ls)`` also define the fixed
         ``S = Ls Ls^T`` of step 1.
+    inflate : float, optional
+        Fix both certificates, inflated by this fraction (see above).
 
     Returns
     -------
@@ -231,13 +243,14 @@ def solve_sequential(b, gamma, settings, weights, rho, rho_k):
     bR, bS = coordinates(b, Lr, "R"), coordinates(b, Ls, "S")
     # coupling [[Yt, K], [K^T, Xt]] in the normalized unknowns, K = Lr^{-1} Ls^{-T}
     K = sla.solve_triangular(Lr, sla.solve_triangular(Ls, np.eye(n), lower=True).T, lower=True)
+    fix = None if inflate is None else (1.0 + inflate) * np.eye(n)
     # step 1: Xt = I (X = S), so the coupling is Yt > K K^T
-    Yt, Ct, tY, info1 = _half(bR, D11, D12, gamma, K @ K.T, rho / 2, rho_k, settings, False)
+    Yt, Ct, tY, info1 = _half(bR, D11, D12, gamma, K @ K.T, rho / 2, rho_k, settings, False, fix)
     if Yt is None or not info1.ok or tY <= 0:
         return None, info1, {}
     # step 2: Yt fixed, the coupling is Xt > K^T Yt^{-1} K
     KYK = K.T @ np.linalg.solve(Yt, K)
-    Xt, Bt, tX, info2 = _half(bS, D11, D21, gamma, 0.5 * (KYK + KYK.T), rho / 2, rho_k, settings, True)
+    Xt, Bt, tX, info2 = _half(bS, D11, D21, gamma, 0.5 * (KYK + KYK.T), rho / 2, rho_k, settings, True, fix)
     info = dataclasses.replace(info2, iterations=info1.iterations + info2.iterations,
                                build_time=info1.build_time + info2.build_time,
                                solve_time=info1.solve_time + info2.solve_time)

@@ -41,6 +41,13 @@ _RHO_LADDER = (1e3, 10.0, 1.0)
 # random 48-state plant of benchmarks/lmi_speed.py, its first half ends optimal_inaccurate
 # after 22 iterations at 1e3 and optimal at 10 (margins equal to 4 digits at 10 and 1).
 _RHO_LADDER_SEQUENTIAL = (10.0, 1e3, 1.0)
+# The certificates step inflates the elimination's R, S by these fractions of the gap
+# between gamma_design and the SDP's own level (the coupling needs > 0, the projected LMIs
+# stay feasible only below the gap). Measured at backoff 5e-3 on the random plants of
+# benchmarks/lmi_speed.py: n = 24, inflation 2.5e-3 and 1e-3 verified, 5e-3 no margin;
+# n = 48, 2.5e-3 and 1e-3 verified (margins 4.6e-4 / 5.3e-4, like the sequential step's
+# 6.0e-4, in 3.5 s against its 15 s).
+_INFLATE = (0.5, 0.125)
 # Recovery: backoffs (in units of Settings.lmi_backoff) tried in turn when the change of
 # variables fails or its controller fails verification; the large ones cover an
 # elimination SDP that ended optimal_inaccurate far below the optimum.
@@ -194,11 +201,26 @@ def _decoupled_pays(n, nw, nz):
     return 2 * (n + nw + nz) ** 6 + coupling < 0.5 * ((2 * n + nw + nz) ** 6 + coupling)
 
 
+_CHAIN = ("certificates", "sequential", "decoupled", "change_of_variables")
+
+
 def _controller_steps(step, dt, n, nw, nz):
     """The controller LMIs to try, cheapest first (Notes 2); each failure moves on for good."""
     if dt != 0 or step == "change_of_variables" or (step == "auto" and not _decoupled_pays(n, nw, nz)):
         return ["change_of_variables"]
-    return (["sequential"] if step in ("auto", "sequential") else []) + ["decoupled", "change_of_variables"]
+    return list(_CHAIN[_CHAIN.index("certificates" if step == "auto" else step):])
+
+
+def _ladder(step, n, gap):
+    """``(rho, inflate)`` pairs tried in turn by a controller step's margin problem.
+
+    ``rho`` bounds the normalized unknowns (Notes 2); ``inflate`` is the certificates
+    step's inflation of R, S, a fraction of ``gap = gamma_design / gamma_sdp - 1``.
+    """
+    size = max(2 * n, 1)
+    if step == "certificates":
+        return [(10.0 * size, f * gap) for f in _INFLATE] if gap > 0 else []
+    return [(r * size, None) for r in (_RHO_LADDER_SEQUENTIAL if step == "sequential" else _RHO_LADDER)]
 
 
 def _next_step(steps, queue, attempt, backoff, stats, reason):
@@ -285,7 +307,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        state-feedback block in ``(Y, C_hat)`` and a filter block in ``(X, B_hat)`` of size
        ``n + nw + nz`` each, coupled only by ``[[Y, I], [I, X]] > 0``
        (:mod:`lmihinf.lmi._decoupled`; exact, and feasible whenever
-       ``gamma_design > gamma_opt``). It is solved first in sequence, without the
+       ``gamma_design > gamma_opt``). It is solved first at ``Y, X`` fixed to the
+       elimination's ``R, S`` inflated by half the gap between ``gamma_design`` and the
+       SDP's level (``_INFLATE``; only ``C_hat``, ``B_hat`` sought), then in sequence, without the
        ``2n``-square coupling block that dominates the cost (``X`` fixed at the
        elimination's ``S``: ``(Y, C_hat)`` with ``Y > S^{-1}``; then that ``Y`` fixed:
        ``(X, B_hat)`` with ``X > Y^{-1}``), then, if that gives no verified controller,
@@ -398,22 +422,25 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             break  # a requested gamma cannot be backed off further
         retry = False
         vals = None
-        ladder = _RHO_LADDER_SEQUENTIAL if steps[0] == "sequential" else _RHO_LADDER
-        for rho in [r * max(2 * n, 1) for r in ladder]:
+        ladder = _ladder(steps[0], n, gamma_design / stats["gamma_opt_sdp"] - 1.0)
+        info = None
+        for rho, inflate in ladder:
             # Bounds of the margin problem (trace(Xt + Yt) <= rho, normalized controller
             # variables <= 10 rho): the margin problem needs a bounded feasible set, and
             # a bound far from the solution's size costs accuracy, so a short ladder.
             use_decoupled = steps[0] != "change_of_variables"
-            if use_decoupled:
-                solver = solve_sequential if steps[0] == "sequential" else solve_decoupled
-                cand, info, cov_margins = solver(bs, gamma_design * sc.gamma_factor, decoupled_settings,
-                                                 weights, rho, 10.0 * rho)
+            if steps[0] == "decoupled":
+                cand, info, cov_margins = solve_decoupled(bs, gamma_design * sc.gamma_factor, decoupled_settings,
+                                                          weights, rho, 10.0 * rho)
+            elif use_decoupled:
+                cand, info, cov_margins = solve_sequential(bs, gamma_design * sc.gamma_factor, decoupled_settings,
+                                                           weights, rho, 10.0 * rho, inflate=inflate)
             else:
                 cand, info, cov_margins = solve_change_of_variables(
                     bs, dt, gamma_design * sc.gamma_factor, settings, rho, 10.0 * rho, strictly_proper, weights)
             stats["solves"].append(dict(phase=steps[0], pass_=attempt,
                                         status=info.status, iterations=info.iterations, build=info.build_time,
-                                        solve=info.solve_time, gamma=gamma_design, bound=rho))
+                                        solve=info.solve_time, gamma=gamma_design, bound=rho, inflate=inflate))
             # the decoupled solution is also checked on the full change-of-variables LMI
             # (it was solved at the looser lmi_controller_eps)
             full_ok = not use_decoupled or (cov_margins.get("cov_main", -1.0) > 0
@@ -421,8 +448,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             if info.ok and cand is not None and cand["t"] > 0 and full_ok:
                 vals = cand
                 break
-        if vals is None and use_decoupled:
-            _next_step(steps, queue, attempt, backoff, stats, f"no margin at backoff {backoff:.3g} ({info.status})")
+        if vals is None and steps[0] != "change_of_variables":
+            why = "the elimination's level is not below gamma_design" if info is None else info.status
+            _next_step(steps, queue, attempt, backoff, stats, f"no margin at backoff {backoff:.3g} ({why})")
             retry = True
             continue
         if vals is None:
@@ -475,7 +503,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
                               method="lmi", certificate=certificate, verification=ver, stats=stats,
                               plant=P, gamma_design=gamma_design)
         last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
-        if use_decoupled:
+        if steps[0] != "change_of_variables":
             _next_step(steps, queue, attempt, backoff, stats,
                        f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
             retry = True
