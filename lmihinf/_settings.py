@@ -61,14 +61,17 @@ class Settings:
         Clarabel's tolerances for the gamma-optimal elimination SDP on regular plants
         (D12 full column rank, D21 full row rank), whose gamma is polished afterwards to
         1e-10 relative: there the SDP need only bracket the optimum (the polish looks in
-        ``[gamma_sdp (1 - 5e-2), gamma_sdp (1 + 1e-3)]``) and give the certificates that
-        normalize and seed the controller step. If the polish fails after such a solve,
-        the SDP is solved again at ``lmi_eps``. Measured on the random plants of
-        ``benchmarks/lmi_speed.py`` (one run each): n = 48, 26 / 21 / 17 Clarabel
-        iterations at 1e-8 / 1e-6 / 1e-5, polished gaps to the Riccati optimum 3.5e-11 /
-        1.5e-11 / 9.2e-11; n = 24, 28 / 19 / 15 iterations at 1e-8 / 1e-5 / 1e-4;
-        n = 36, 13 / 11 / 10 iterations at 1e-8 / 1e-5 / 1e-4, where 1e-4 left the SDP
-        1.45e-3 *below* the optimum, outside the polish window (1e-5: 3.9e-5 below).
+        ``[gamma_sdp (1 - 5e-2), gamma_sdp (1 + 1e-2)]`` after such a solve) and give the
+        certificates that normalize and seed the controller step. If the polish fails
+        after such a solve, the SDP is solved again at ``lmi_eps``. Measured on the
+        random plants of ``benchmarks/lmi_speed.py`` (one run each, Clarabel iterations
+        and the SDP's gamma against the Riccati optimum): n = 48, 26 / 17 / 15 / 12 at
+        1e-8 / 1e-5 / 3e-5 / 1e-4, gamma +2.9e-5 / +2.6e-4 / +9.2e-4 / +2.4e-3; n = 36,
+        13 / 11 / 10 at 1e-8 / 1e-5 / 1e-4, gamma -1.1e-7 / -3.9e-5 / -1.45e-3; n = 24,
+        28 / 19 / 15 at 1e-8 / 1e-5 / 1e-4; polished gaps 1e-11 .. 2e-10 in every case.
+        Looser still, the SDP's level can exceed the controller's design level
+        ``(1 + lmi_backoff) gamma_opt`` (n = 24 at 1e-3: +2.5e-2), where its certificates
+        no longer seed the cheap controller steps.
     lmi_controller_eps : float
         Clarabel's tolerances for the margin problems of the sequential and decoupled
         controller steps (see ``lmi_controller_step``): their solution need only be strictly feasible, and
@@ -134,7 +137,7 @@ class Settings:
     # LMI method
     lmi_backoff: float = 5e-3
     lmi_eps: float = 1e-8
-    lmi_eps_polished: float = 1e-5
+    lmi_eps_polished: float = 1e-4
     lmi_controller_eps: float = 1e-6
     lmi_max_iter: int = 500
     lmi_time_limit: float = 600.0

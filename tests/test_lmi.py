@@ -139,10 +139,13 @@ def test_first_controller_solve_within_two_backoffs(name):
         warnings.filterwarnings("ignore", message=".*polish gives", category=lmihinf.NumericalWarning)
         res = lmihinf.hinfsyn(P, method="lmi")
     ctrl = [s for s in res.stats["solves"] if s["phase"] != "elimination"]
-    # the cheapest steps at the first backoff, no recovery (on Ex. 2.11 the SDP's level is
-    # above gamma_design, so the certificates step has nothing to inflate)
+    # the cheapest steps at the first backoff, no recovery (on SB10FD and Ex. 2.11 the
+    # SDP's level is above gamma_design -- measured +6.1e-3 and +2.1e-2 relative to
+    # gamma_opt -- so the certificates step has nothing to inflate)
     assert {s["phase"] for s in ctrl} <= {"certificates", "sequential"}, ctrl
-    assert res.stats["controller_step"] == ("sequential" if name == "sp211" else "certificates")
+    assert res.stats["controller_step"] == ("certificates" if name == "random8" else "sequential")
+    if res.stats["controller_step"] == "sequential":
+        assert "not below gamma_design" in res.stats["certificates_failed"]
     assert len({s["gamma"] for s in ctrl}) == 1
     assert_verified(res, P)
 
@@ -230,7 +233,7 @@ def test_polish_falls_back_to_sdp_value_with_a_note(monkeypatch):
     from lmihinf.lmi import _polish, _synthesize
 
     monkeypatch.setattr(_synthesize, "polish_gamma",
-                        lambda b, dt, g, s: _polish.PolishResult("failed", None, "forced", 2))
+                        lambda b, dt, g, s, loose=False: _polish.PolishResult("failed", None, "forced", 2))
     P = examples.sb10fd_example()
     with pytest.warns(lmihinf.NumericalWarning, match="polish failed"):
         res = lmihinf.hinfsyn(P, method="lmi")
@@ -381,8 +384,8 @@ def test_sequential_decoupled_and_full_controller_steps_agree(name):
         assert_verified(out[step], P)
     for step, r in out.items():
         # at the infimum of the singular plant R, S degenerate: inflated, they leave no
-        # margin, and the chain moves on
-        expect = "sequential" if (step, name) == ("certificates", "singular6") else step
+        # margin; on SB10FD the SDP's level is above gamma_design; the chain moves on
+        expect = "sequential" if step == "certificates" and name != "random8" else step
         assert r.stats["controller_step"] == expect
     for step in ("certificates", "sequential", "decoupled"):
         np.testing.assert_array_equal(out[step].K.D, 0.0)
@@ -458,9 +461,9 @@ def test_failed_polish_after_loose_elimination_resolves_tight(monkeypatch):
     real = _polish.polish_gamma
     seen = []
 
-    def fail_once(b, dt, g, settings):
-        seen.append(g)
-        return _polish.PolishResult("failed", None, "forced") if len(seen) == 1 else real(b, dt, g, settings)
+    def fail_once(b, dt, g, settings, loose=False):
+        seen.append((g, loose))
+        return _polish.PolishResult("failed", None, "forced") if len(seen) == 1 else real(b, dt, g, settings, loose)
 
     monkeypatch.setattr(_synthesize, "polish_gamma", fail_once)
     P = examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(3))
@@ -470,6 +473,7 @@ def test_failed_polish_after_loose_elimination_resolves_tight(monkeypatch):
     assert eps == [s.lmi_eps_polished, s.lmi_eps]
     assert "forced" not in res.stats.get("polish_reason", "") and "polish did not converge" in res.stats["loose_elimination_failed"]
     assert res.stats["gamma_opt_eps"] == s.lmi_eps
+    assert seen[0][1] and not seen[1][1]      # the wider window after the loose solve only
     np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-8)
 
 

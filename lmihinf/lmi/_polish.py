@@ -80,6 +80,10 @@ __all__ = ["PolishResult", "polish_gamma", "polishable"]
 # 5e-2 on one-block and stiff plants (measured, see lmihinf.lmi.synthesize), while a
 # Riccati-feasible gamma is itself a certificate (Glover-Doyle 1988, Thm. 3.1).
 _WINDOW_ABOVE = 1e-3
+# ... and for an SDP solved at the looser Settings.lmi_eps_polished, whose iterate may end
+# further on the infeasible side: measured on the random 36-state plant of
+# benchmarks/lmi_speed.py, 1.45e-3 below the optimum at 1e-4.
+_WINDOW_ABOVE_LOOSE = 1e-2
 _WINDOW_BELOW = 5e-2
 _RTOL = 1e-10          # relative width of the final bracket
 _MAX_BISECT = 80       # log2(5e-2 / 1e-10) < 30: a generous bound, never a hang
@@ -224,7 +228,7 @@ def polishable(b, dt, settings):
     return c is not None and _regular(c, np.sqrt(settings.rank_rtol))[0]
 
 
-def polish_gamma(b, dt, gamma_sdp, settings):
+def polish_gamma(b, dt, gamma_sdp, settings, loose=False):
     """Refine the SDP's ``gamma_opt`` by bisection on the Riccati feasibility test.
 
     Parameters
@@ -240,6 +244,9 @@ def polish_gamma(b, dt, gamma_sdp, settings):
         the Hamiltonian's conditioning degrades like 1/sigma_min(D12)^2) and
         ``axis_rtol`` (imaginary-axis eigenvalues, invertibility of ``U11``, and the
         semidefiniteness of X, Y) are used.
+    loose : bool
+        The SDP was solved at ``settings.lmi_eps_polished``: the window above
+        ``gamma_sdp`` is 1e-2 instead of 1e-3.
 
     Returns
     -------
@@ -255,12 +262,13 @@ def polish_gamma(b, dt, gamma_sdp, settings):
         return PolishResult("skipped", None, "gamma_opt is zero to the solver tolerance")
     tol = settings.axis_rtol
     g_par = _parrott(c, settings.rank_rtol)
-    hi = gamma_sdp * (1.0 + _WINDOW_ABOVE)
+    above = _WINDOW_ABOVE_LOOSE if loose else _WINDOW_ABOVE
+    hi = gamma_sdp * (1.0 + above)
     lo = max(gamma_sdp * (1.0 - _WINDOW_BELOW), g_par * (1.0 + _RTOL))
     tests = 1
     ok_hi, why_hi = riccati_test(c, hi, tol) if hi > g_par else (False, "below the Parrott bound")
     if not ok_hi:
-        return PolishResult("failed", None, f"Riccati test infeasible at gamma_sdp*(1+{_WINDOW_ABOVE:g}) "
+        return PolishResult("failed", None, f"Riccati test infeasible at gamma_sdp*(1+{above:g}) "
                             f"({why_hi})", tests)
     tests += 1
     if lo < hi and riccati_test(c, lo, tol)[0]:

@@ -127,7 +127,7 @@ def _solve_gamma_opt(b0, dt, settings, stats):
             sparse = False
             out = eliminate(k, s)
         polished = out[1] is not None and \
-            polish_gamma(b0, dt, out[0] / sc.gamma_factor, settings).status == "converged"
+            polish_gamma(b0, dt, out[0] / sc.gamma_factor, settings, s.lmi_eps > settings.lmi_eps).status == "converged"
         return out, polished
 
     for k in range(1 + int(settings.lmi_rescale_passes)):
@@ -167,7 +167,7 @@ def _solve_gamma_opt(b0, dt, settings, stats):
 def _polished(b0, dt, gamma_sdp, settings, stats, notes):
     """gamma_opt after the Riccati-boundary polish (:mod:`lmihinf.lmi._polish`)."""
     t0 = time.perf_counter()
-    pol = polish_gamma(b0, dt, gamma_sdp, settings)
+    pol = polish_gamma(b0, dt, gamma_sdp, settings, stats["gamma_opt_eps"] > settings.lmi_eps)
     stats["polish_time"] = time.perf_counter() - t0
     stats.update(gamma_opt_sdp=gamma_sdp, gamma_opt_polished=pol.gamma if pol.status == "converged" else None,
                  polish=pol.status, polish_reason=pol.reason, polish_tests=pol.tests)
