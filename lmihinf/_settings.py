@@ -106,7 +106,8 @@ class Settings:
           blocks and the ``2n``-square coupling); then ``"change_of_variables"``;
         * ``"change_of_variables"``: the full ``(2n + nw + nz)``-square LMI only.
 
-        ``"auto"`` (default): ``"certificates"`` when the decoupled LMI's estimated cost per
+        ``"auto"`` (default): ``"certificates"`` on regular plants (``"decoupled"`` on
+        singular ones, whose certificates degenerate at the infimum) when the decoupled LMI's estimated cost per
         iteration is under half the full one's (sum over the blocks of (size)^6; e.g.
         always for nw + nz <= n, never for the paper's plant, nw = nz = 16, where with
         the unit weights the decoupled LMI finds no margin at backoff 5e-3 and the full

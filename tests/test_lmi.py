@@ -443,6 +443,7 @@ def test_regular_plant_eliminates_at_loose_tolerance_then_polishes():
     first = res.stats["solves"][0]
     assert first["phase"] == "elimination" and first["eps"] == lmihinf.DEFAULT_SETTINGS.lmi_eps_polished
     assert res.stats["polish"] == "converged" and "loose_elimination_failed" not in res.stats
+    assert [s["phase"] for s in res.stats["solves"] if s["phase"] != "elimination"][0] == "certificates"
     np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-8)
 
 
@@ -453,6 +454,8 @@ def test_singular_plant_eliminates_at_tight_tolerance():
         res = lmihinf.hinfsyn(P, method="lmi")
     assert {s["eps"] for s in res.stats["solves"] if s["phase"] == "elimination"} == {lmihinf.DEFAULT_SETTINGS.lmi_eps}
     assert res.stats["polish"] == "skipped"
+    # its certificates degenerate at the infimum: "auto" starts at the decoupled step
+    assert [s["phase"] for s in res.stats["solves"] if s["phase"] != "elimination"][0] == "decoupled"
 
 
 def test_failed_polish_after_loose_elimination_resolves_tight(monkeypatch):

@@ -204,11 +204,20 @@ def _decoupled_pays(n, nw, nz):
 _CHAIN = ("certificates", "sequential", "decoupled", "change_of_variables")
 
 
-def _controller_steps(step, dt, n, nw, nz):
-    """The controller LMIs to try, cheapest first (Notes 2); each failure moves on for good."""
+def _controller_steps(step, dt, n, nw, nz, polished):
+    """The controller LMIs to try, cheapest first (Notes 2); each failure moves on for good.
+
+    ``"auto"`` starts with the certificates step only where the elimination's R, S are
+    good certificates at ``gamma_design``: on polished (regular) plants. At the infimum
+    of a singular problem they degenerate: measured on COMPleib (nx <= 60), the
+    certificates step found no margin on 55 of 84 singular plants and the sequential one
+    on 16 of those 55; on JE2 (nx = 21) the two cost 28 s before the decoupled step
+    succeeded, against 0.4 .. 7 s on the other plants.
+    """
     if dt != 0 or step == "change_of_variables" or (step == "auto" and not _decoupled_pays(n, nw, nz)):
         return ["change_of_variables"]
-    return list(_CHAIN[_CHAIN.index("certificates" if step == "auto" else step):])
+    first = ("certificates" if polished else "decoupled") if step == "auto" else step
+    return list(_CHAIN[_CHAIN.index(first):])
 
 
 def _ladder(step, n, gap):
@@ -411,7 +420,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     retry = False
     # continuous time: the controller step in three small LMIs first (Notes 2), the full
     # change-of-variables LMI if that fails (then for good)
-    steps = _controller_steps(settings.lmi_controller_step, dt, n, bs["B1"].shape[1], bs["C1"].shape[0])
+    steps = _controller_steps(settings.lmi_controller_step, dt, n, bs["B1"].shape[1], bs["C1"].shape[0], polished)
     stats["controller_step"] = steps[0]
     decoupled_settings = settings.replace(lmi_eps=settings.lmi_controller_eps)
     for attempt, backoff in enumerate(queue):
