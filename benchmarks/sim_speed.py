@@ -13,13 +13,16 @@ of every method to the first one (per simulated second: the first method may run
 shorter horizon, ``--ref-t-final``; its wall time is then scaled by the horizons' ratio and
 the ratio flagged so).
 
+A method ``M@job`` runs at the main job's tolerances (``lmihinf.job.SIM_RTOL``,
+``SIM_ATOL``) instead of ``--rtol``, ``--atol``.
+
 Accuracy (``--accuracy-t-final T``, 0 to skip): every method is also run over the first T
 seconds and compared with LSODA at rtol 1e-10, atol 1e-12 (max |theta| and |q| errors).
 Writes ``benchmarks/results/sim_speed.json``.
 
 Usage::
 
-    python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--methods LSODA compiled]
+    python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--methods LSODA compiled compiled@job]
         [--ref-t-final T] [--accuracy-t-final 5] [--rtol R] [--atol A] [--out FILE]
 """
 
@@ -40,7 +43,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--t-final", type=float, default=100.0)
     ap.add_argument("--modes", type=int, default=4)
-    ap.add_argument("--methods", nargs="+", default=["LSODA", "compiled"],
+    ap.add_argument("--methods", nargs="+", default=["LSODA", "compiled", "compiled@job"],
                     help="simulate methods; the first is the reference of the ratios")
     ap.add_argument("--ref-t-final", type=float, default=None,
                     help="run the first method on this shorter horizon (its wall time scaled)")
@@ -67,13 +70,14 @@ def main():
         robot_s.forward_dynamics(x, np.zeros(3))
     t_call = (time.perf_counter() - t0) / n_calls
     rows, first = [], None
-    for i, method in enumerate(args.methods):
+    for i, spec in enumerate(args.methods):
+        method, rtol, atol = _tolerances(spec, args)
         T = args.ref_t_final if (i == 0 and args.ref_t_final) else args.t_final
         sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method,
-                       rtol=args.rtol, atol=args.atol)
+                       rtol=rtol, atol=atol)
         st = sim.stats
         compile_time = st.get("compile_time", 0.0)
-        row = dict(method=method, method_run=st["method"], t_final=T, modes=args.modes, wall_time=st["wall_time"],
+        row = dict(method=spec, method_run=st["method"], t_final=T, modes=args.modes, wall_time=st["wall_time"],
                    wall_per_simulated_s=st["wall_time"] / T, target_wall_per_simulated_s=0.1,
                    compile_time=compile_time, wall_time_excluding_compile=st["wall_time"] - compile_time,
                    **{k: st[k] for k in ("integrator", "nfev", "njev", "nlu", "segments", "steps", "rejected", "nexpm",
@@ -101,9 +105,10 @@ def main():
         ref = simulate(robot_s, K, method="LSODA", rtol=1e-10, atol=1e-12, **kw)
         accuracy = dict(t_final=Ta, reference="LSODA rtol 1e-10 atol 1e-12", reference_wall_time=ref.stats["wall_time"],
                         runs=[])
-        for method in args.methods:
-            sim = simulate(robot_s, K, method=method, rtol=args.rtol, atol=args.atol, **kw)
-            accuracy["runs"].append(dict(method=method, max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
+        for spec in args.methods:
+            method, rtol, atol = _tolerances(spec, args)
+            sim = simulate(robot_s, K, method=method, rtol=rtol, atol=atol, **kw)
+            accuracy["runs"].append(dict(method=spec, rtol=rtol, atol=atol, max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
                                          max_abs_q_error=float(np.abs(sim.q - ref.q).max()),
                                          wall_time=sim.stats["wall_time"]))
         print(json.dumps(accuracy, default=_plain), flush=True)
@@ -111,6 +116,17 @@ def main():
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows, accuracy=accuracy), indent=1, default=_plain)
                    + "\n", encoding="utf-8")
+
+
+def _tolerances(spec, args):
+    """``"method"`` at ``--rtol/--atol``, or ``"method@job"`` at the job's tolerances
+    (:data:`lmihinf.job.SIM_RTOL`, :data:`lmihinf.job.SIM_ATOL`)."""
+    from lmihinf.job import SIM_ATOL, SIM_RTOL
+
+    method, _, tol = spec.partition("@")
+    if tol not in ("", "job"):
+        raise SystemExit(f"--methods: {spec!r}: expected METHOD or METHOD@job")
+    return (method, SIM_RTOL, SIM_ATOL) if tol == "job" else (method, args.rtol, args.atol)
 
 
 if __name__ == "__main__":

@@ -243,12 +243,22 @@ def _sim_metrics(sim, t_transient):
     return out
 
 
+#: Integrator tolerances of the job's simulations (``simulate``'s own defaults are 1e-5,
+#: 1e-7). Measured over the first 5 s of the default job against LSODA at rtol 1e-10
+#: (compiled integrator): max errors theta 2.4e-5 rad, q 1.8e-6, tau 3.6e-4 N m, RMS
+#: tracking errors 1.5e-7 rad, three or more orders below the reported quantities (RMS
+#: errors ~1e-2 rad, max |q| 1e-4 .. 1e-2), in 0.73 times the steps of 1e-5 / 1e-7
+#: (8.1e-6 rad, 5.8e-7, 1.2e-4 N m); at 1e-4 / 1e-6: 8.4e-5 rad, 6.0e-6, 1.2e-3 N m.
+SIM_RTOL, SIM_ATOL = 3e-5, 3e-7
+
+
 def _simulate(robot, K, *, t_final, seed, progress, label):
     from .sim import band_limited_noise, simulate
 
     noise = band_limited_noise(t_final, seed=seed, n_channels=robot.n_joints)
     progress.start(label)
-    sim = simulate(robot, K, t_final=t_final, noise=noise, method="auto", progress=progress)
+    sim = simulate(robot, K, t_final=t_final, noise=noise, method="auto", rtol=SIM_RTOL, atol=SIM_ATOL,
+                   progress=progress)
     progress.done(f"{sim.stats['method']}, {sim.stats['segments']} segments, {sim.stats['nfev']} evaluations"
                   + (", DIVERGED" if sim.diverged else ""))
     return sim

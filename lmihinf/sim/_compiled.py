@@ -2,7 +2,7 @@ r"""Compiled (numba) closed-loop simulation: chain dynamics and a Rosenbrock-W i
 
 This module needs numba; :mod:`lmihinf.sim._compiled_setup` imports it only when the
 compiled path is chosen, so the package works without numba (``simulate`` then falls back
-to LSODA). Every kernel is ``@njit(cache=True)``: the first call in a fresh environment
+to LSODA). Every kernel is ``@njit(cache=True, fastmath=_FAST)``: the first call in a fresh environment
 compiles (measured 18.7 s on the shared 2-core machine), later processes load the
 compiled code from numba's cache next to this file (0.2-0.4 s); ``simulate`` reports this
 as ``stats["compile_time"]``, inside ``stats["wall_time"]``. The small kernels called
@@ -125,6 +125,10 @@ import math
 import numpy as np
 from numba import njit
 
+# LLVM may contract to FMAs and reassociate (measured 8 % less wall time on the default
+# job); not "nnan"/"ninf": the divergence test needs math.isfinite to see NaN and inf
+_FAST = {"contract", "reassoc", "nsz", "arcp"}
+
 __all__ = ["chain_accel", "make_work", "integrate", "ROS34PW2"]
 
 
@@ -166,7 +170,7 @@ OK, DIVERGED, STEP_UNDERFLOW = 0, 1, 2
 
 
 # -- chain dynamics ---------------------------------------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _monomials(c, r, chain, work):
     """Monomials of the generators at c, their time derivatives along r, and the generators.
 
@@ -207,7 +211,7 @@ def _monomials(c, r, chain, work):
         basisd[j] = pd
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _cholesky_solve(L, b):
     """Solve L L^T x = b in place (b overwritten by x)."""
     n = L.shape[0]
@@ -223,7 +227,7 @@ def _cholesky_solve(L, b):
         b[i] = s / L[i, i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _cholesky(L):
     """Cholesky factor of the symmetric matrix whose lower triangle is in L, in place."""
     nd = L.shape[0]
@@ -242,7 +246,7 @@ def _cholesky(L):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=_FAST, inline="always")
 def chain_accel(x, tau, friction, chain, work, acc, L):
     """Accelerations ``acc`` of the chain at state x and torques tau; L: Cholesky of M.
 
@@ -342,11 +346,11 @@ def _make_work(chain):
             np.empty(nb), np.empty(ng))
 
 
-make_work = njit(cache=True)(_make_work)
+make_work = njit(cache=True, fastmath=_FAST)(_make_work)
 
 
 # -- closed loop ----------------------------------------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _reference(t, ref, out, dout, derivative):
     """theta_d(t) (and its derivative if asked) from (offset, joint, amplitude, omega, phase)."""
     off, ch, amp, om, ph = ref
@@ -360,7 +364,7 @@ def _reference(t, ref, out, dout, derivative):
             dout[ch[k]] += amp[k] * om[k] * math.cos(arg)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, derivative=False):
     """tau = Ck xk + Dk e for a continuous controller (e from z), the held torque otherwise."""
     Ak, Bk, Ck, Dk = ctrl
@@ -383,7 +387,7 @@ def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, 
         tau[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L, out):
     """Closed-loop right-hand side F(t, z) into out; False if M lost definiteness."""
     Ak, Bk, Ck, Dk = ctrl
@@ -408,7 +412,7 @@ def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L,
               J, ft, ju, zp, fp):
     """Closed-loop Jacobian J (robot block by forward differences) and dF/dt (exact)."""
@@ -485,7 +489,7 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
 
 
 # -- dense LU -------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _lu(A, piv):
     """LU with partial pivoting in place; False if singular."""
     n = A.shape[0]
@@ -514,7 +518,7 @@ def _lu(A, piv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _lu_solve(A, piv, b):
     n = A.shape[0]
     for k in range(n):
@@ -535,7 +539,7 @@ def _lu_solve(A, piv, b):
         b[i] = s / A[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _reduced_matrix(J, hg, nd, R):
     """``R = I / hg - J22 - hg J21`` over the rates and controller states.
 
@@ -554,7 +558,7 @@ def _reduced_matrix(J, hg, nd, R):
             R[i, j] -= hg * J[nd + i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def _reduced_solve(R, piv, J, hg, nd, b, y):
     """Solve ``(I / hg - J) u = b`` in place in b, with R from :func:`_reduced_matrix`."""
     m = R.shape[0]
@@ -571,7 +575,7 @@ def _reduced_solve(R, piv, J, hg, nd, b, y):
 
 
 # -- the integration ------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, fastmath=_FAST)
 def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_end, t_grid, friction, chain, ctrl,
               continuous, ref, coef, rtol, atol, max_state, max_step, h0, jac_age, X_out, tau_out, counts):
     """Integrate the closed loop over all segments ``[bounds[s], bounds[s + 1]]``.
