@@ -5,7 +5,7 @@ Usage: ``python benchmarks/lmi_speed.py [--sizes 6 12 24 36 48] [--seed 0] [--ti
 steps compared in one run (``benchmarks/results/lmi_controller_step.json``)::
 
     python benchmarks/lmi_speed.py --sizes 24 36 \
-        --controller-step sequential decoupled change_of_variables \
+        --controller-step certificates sequential decoupled change_of_variables \
         --out benchmarks/results/lmi_controller_step.json
 
 Per plant (each in a child process killed after ``--timeout`` s): cvxpy build/compile
@@ -82,7 +82,7 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--n-unstable", type=int, default=2, help="unstable modes per plant (-1: half, unshifted)")
     ap.add_argument("--controller-step", nargs="+", default=["auto"],
-                    choices=("auto", "sequential", "decoupled", "change_of_variables"),
+                    choices=("auto", "certificates", "sequential", "decoupled", "change_of_variables"),
                     help="Settings.lmi_controller_step values, each run on every size (default auto)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--out", default=str(Path(__file__).resolve().parent / "results" / "lmi_speed.json"))
