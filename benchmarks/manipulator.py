@@ -13,7 +13,8 @@ resident memory of that phase alone (plus the interpreter and imports, measured 
   (and with the paper's unit weights)
 - ``crosscheck``: ``lmihinf.crosscheck`` on the default plant
 - ``simulation``: the nonlinear closed loop over the paper's horizon with the LMI
-  controller
+  controller, at the job's tolerances (numba's compiled code comes from its disk cache
+  once any run has compiled it, ~20 s; the phase's ``compile_time`` says which)
 - ``job_cold`` / ``job_warm``: the whole ``lmihinf.job.run_manipulator`` (what
   ``lmihinf manipulator --out DIR`` runs) with an empty and with a filled cache
 
@@ -139,6 +140,7 @@ def phase_simulation(cache_dir, sim_modes, t_final, seed):
     _use_cache(cache_dir)
     import lmihinf
     from lmihinf.models import MacroMicroManipulator
+    from lmihinf.job import SIM_ATOL, SIM_RTOL
     from lmihinf.sim import band_limited_noise, simulate
 
     saved = Path(cache_dir) / K_FILE
@@ -152,7 +154,8 @@ def phase_simulation(cache_dir, sim_modes, t_final, seed):
     robot = MacroMicroManipulator(n_modes=sim_modes)
     noise = band_limited_noise(t_final, seed=seed, n_channels=robot.n_joints)
     t0 = time.perf_counter()
-    sim = simulate(robot, K, t_final=t_final, noise=noise)
+    # at the job's tolerances: this phase is the job's simulation
+    sim = simulate(robot, K, t_final=t_final, noise=noise, rtol=SIM_RTOL, atol=SIM_ATOL)
     out = {"time": time.perf_counter() - t0, "t_final": t_final, "sim_modes": sim_modes,
            "diverged": bool(sim.diverged)}
     out.update({k: v for k, v in (sim.stats or {}).items() if isinstance(v, (int, float, bool))})

@@ -25,17 +25,19 @@ Methods (``method=``):
 
 ``"compiled"`` -- :mod:`lmihinf.sim._compiled`: the chain dynamics, the closed loop and a
 Rosenbrock-W integrator (ROS34PW2, order 3, L-stable, Jacobian by forward differences of
-the compiled dynamics, reused over 30 steps) in numba, all segments in one compiled call.
+the compiled dynamics, reused over 30 steps) in numba, the segments in at most 100
+compiled calls (the progress display reports in between).
 The per-step cost of Python (~50 us per right-hand side all-in, of which the chain's
 ``forward_dynamics`` 26 us) is what made the simulation slow, not the step count: the
 compiled right-hand side costs ~1.5 us. Measured on the default job (4 modes, default
-controller, noise seed 0, rtol 1e-5, atol 1e-7; ``benchmarks/sim_speed.py``, both methods
-in one run on the shared 2-core machine, ``benchmarks/results/sim_speed.json``): 100 s
-simulated in 12.8 s of integration plus 0.24 s loading numba's cache (18.7 s of JIT
-compilation the first time) against 0.93 s per simulated second for LSODA (7.3x; 11.7 s
-against 0.83 s in a run under lighter load); 1.02e6 accepted steps, 6.9e4 rejected,
-4.8e6 right-hand sides. On the first 5 s its error against a rtol-1e-10 LSODA solution is
-8.3e-6 rad (theta) and 5.8e-7 (q), LSODA's at the same tolerances 6.6e-6 and 4.6e-7.
+controller, noise seed 0; ``benchmarks/sim_speed.py``, the methods in one run on the
+shared 2-core machine, ``benchmarks/results/sim_speed.json``): at rtol 1e-5, atol 1e-7,
+100 s simulated in 11.5 s of integration plus 0.27 s loading numba's cache (about 20 s of
+JIT compilation the first time) against 0.83 s per simulated second for LSODA (7.0x);
+1.02e6 accepted steps, 6.9e4 rejected, 4.8e6 right-hand sides; at the main job's rtol
+3e-5, atol 3e-7 (:data:`lmihinf.job.SIM_RTOL`), 8.3 s and 7.5e5 steps. On the first 5 s
+its error against a rtol-1e-10 LSODA solution is 8.1e-6 rad (theta) and 5.8e-7 (q) at
+rtol 1e-5 (LSODA's at the same tolerances 6.6e-6 and 4.6e-7), 2.4e-5 and 1.8e-6 at 3e-5.
 It needs numba (the
 ``sim`` extra) and a robot that exposes its chain arrays (``robot.dynamics_data()``, as
 :class:`lmihinf.models.SerialChain`), and runs only references it represents exactly:
