@@ -98,7 +98,8 @@ def _solve_gamma_opt(b0, dt, settings, stats):
 
     On regular plants the first solve is at the looser ``lmi_eps_polished`` (the polish
     makes gamma_opt accurate); if the polish then fails, that pass is solved again at
-    ``lmi_eps``, and so are all later ones.
+    ``lmi_eps``, and so are all later ones. Every solve with an iterate is polished at
+    once; the accepted one's :class:`PolishResult` and its time come back with it.
     """
     nu, ny = b0["B2"].shape[1], b0["C2"].shape[0]
     sc = initial_scaling(b0, dt)
@@ -126,20 +127,23 @@ def _solve_gamma_opt(b0, dt, settings, stats):
             # and NN5 with the orthonormal ones, each solved by the other)
             sparse = False
             out = eliminate(k, s)
-        polished = out[1] is not None and \
-            polish_gamma(b0, dt, out[0] / sc.gamma_factor, settings, s.lmi_eps > settings.lmi_eps).status == "converged"
-        return out, polished
+        if out[1] is None:
+            return out, None, 0.0
+        t0 = time.perf_counter()
+        pol = polish_gamma(b0, dt, out[0] / sc.gamma_factor, settings, s.lmi_eps > settings.lmi_eps)
+        return out, pol, time.perf_counter() - t0
 
     for k in range(1 + int(settings.lmi_rescale_passes)):
         s_k = loose or settings
-        (gs, Rs, Ss, info, margins), polished = attempt(k, s_k)
-        if loose is not None and not polished:
+        (gs, Rs, Ss, info, margins), pol, t_pol = attempt(k, s_k)
+        if loose is not None and not (pol and pol.status == "converged"):
             stats["loose_elimination_failed"] = f"pass {k}: status {info.status!r}, polish did not converge"
             s_k = settings
-            (gs, Rs, Ss, info, margins), polished = attempt(k, s_k)
+            (gs, Rs, Ss, info, margins), pol, t_pol = attempt(k, s_k)
         loose = None
+        polished = pol is not None and pol.status == "converged"
         if Rs is not None and (accepted is None or info.ok or not accepted[6].ok):
-            accepted = (gs, Rs, Ss, sc, bs, margins, info)
+            accepted = (gs, Rs, Ss, sc, bs, margins, info, pol, t_pol)
             stats["gamma_opt_eps"] = s_k.lmi_eps
             # A converged polish makes gamma_opt accurate whatever the SDP's status: a
             # re-scaled re-solve would cost another SDP (measured: 1..3 extra solves of
@@ -164,11 +168,10 @@ def _solve_gamma_opt(b0, dt, settings, stats):
     return accepted
 
 
-def _polished(b0, dt, gamma_sdp, settings, stats, notes):
-    """gamma_opt after the Riccati-boundary polish (:mod:`lmihinf.lmi._polish`)."""
-    t0 = time.perf_counter()
-    pol = polish_gamma(b0, dt, gamma_sdp, settings, stats["gamma_opt_eps"] > settings.lmi_eps)
-    stats["polish_time"] = time.perf_counter() - t0
+def _polished(gamma_sdp, pol, t_pol, settings, stats, notes):
+    """gamma_opt after the Riccati-boundary polish ``pol`` of the accepted SDP (its time
+    ``t_pol``; :mod:`lmihinf.lmi._polish`)."""
+    stats["polish_time"] = t_pol
     stats.update(gamma_opt_sdp=gamma_sdp, gamma_opt_polished=pol.gamma if pol.status == "converged" else None,
                  polish=pol.status, polish_reason=pol.reason, polish_tests=pol.tests)
     if pol.status != "converged":
@@ -383,11 +386,11 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     dt = P.dt
     b0 = P.blocks
     b0["D22"] = np.zeros_like(b0["D22"])
-    gs, Rs, Ss, sc, bs, margins, ga_info = _solve_gamma_opt(b0, dt, settings, stats)
+    gs, Rs, Ss, sc, bs, margins, ga_info, pol, t_pol = _solve_gamma_opt(b0, dt, settings, stats)
     gamma_opt = float(gs / sc.gamma_factor)
     stats["gamma_opt_status"] = ga_info.status
     notes = []
-    gamma_opt = _polished(b0, dt, gamma_opt, settings, stats, notes)
+    gamma_opt = _polished(gamma_opt, pol, t_pol, settings, stats, notes)
     if not ga_info.ok and stats["polish"] != "converged":
         # Not a certificate: gamma_opt is only an estimate. The controller below is still
         # certified (change-of-variables solve with status optimal and margin > 0) and
@@ -433,11 +436,11 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         vals = None
         ladder = _ladder(steps[0], n, gamma_design / stats["gamma_opt_sdp"] - 1.0)
         info = None
+        use_decoupled = steps[0] != "change_of_variables"
         for rho, inflate in ladder:
             # Bounds of the margin problem (trace(Xt + Yt) <= rho, normalized controller
             # variables <= 10 rho): the margin problem needs a bounded feasible set, and
             # a bound far from the solution's size costs accuracy, so a short ladder.
-            use_decoupled = steps[0] != "change_of_variables"
             if steps[0] == "decoupled":
                 cand, info, cov_margins = solve_decoupled(bs, gamma_design * sc.gamma_factor, decoupled_settings,
                                                           weights, rho, 10.0 * rho)
@@ -457,7 +460,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             if info.ok and cand is not None and cand["t"] > 0 and full_ok:
                 vals = cand
                 break
-        if vals is None and steps[0] != "change_of_variables":
+        if vals is None and use_decoupled:
             why = "the elimination's level is not below gamma_design" if info is None else info.status
             _next_step(steps, queue, attempt, backoff, stats, f"no margin at backoff {backoff:.3g} ({why})")
             retry = True
@@ -512,7 +515,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
                               method="lmi", certificate=certificate, verification=ver, stats=stats,
                               plant=P, gamma_design=gamma_design)
         last_error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
-        if steps[0] != "change_of_variables":
+        if use_decoupled:
             _next_step(steps, queue, attempt, backoff, stats,
                        f"verification failed at backoff {backoff:.3g}: {ver.summary()}")
             retry = True

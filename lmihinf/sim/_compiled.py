@@ -365,6 +365,27 @@ def _reference(t, ref, out, dout, derivative):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
+def _affine(M, x, N, e, out):
+    """``out = M x + N e``: the controller's output and state equations."""
+    for i in range(out.shape[0]):
+        s = 0.0
+        for k in range(x.shape[0]):
+            s += M[i, k] * x[k]
+        for k in range(e.shape[0]):
+            s += N[i, k] * e[k]
+        out[i] = s
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
+def _record(X_out, tau_out, i_out, z, tau):
+    """Write the robot state and the torque as output row ``i_out``."""
+    for i in range(X_out.shape[1]):
+        X_out[i_out, i] = z[i]
+    for i in range(tau.shape[0]):
+        tau_out[i_out, i] = tau[i]
+
+
+@njit(cache=True, fastmath=_FAST, inline="always")
 def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, derivative=False):
     """tau = Ck xk + Dk e for a continuous controller (e from z), the held torque otherwise."""
     Ak, Bk, Ck, Dk = ctrl
@@ -377,14 +398,7 @@ def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, 
     _reference(t, ref, th_d, de, derivative)
     for i in range(nj):
         e[i] = th_d[i] - z[i] - noise_now[i]
-    nk = Ak.shape[0]
-    for i in range(nj):
-        s = 0.0
-        for k in range(nk):
-            s += Ck[i, k] * z[nr + k]
-        for k in range(nj):
-            s += Dk[i, k] * e[k]
-        tau[i] = s
+    _affine(Ck, z[nr:], Dk, e, tau)
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -400,15 +414,7 @@ def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work
         out[i] = z[nd + i]
         out[nd + i] = acc[i]
     if continuous:
-        nk = Ak.shape[0]
-        nj = tau.shape[0]
-        for i in range(nk):
-            s = 0.0
-            for k in range(nk):
-                s += Ak[i, k] * z[nr + k]
-            for k in range(nj):
-                s += Bk[i, k] * e[k]
-            out[nr + i] = s
+        _affine(Ak, z[nr:], Bk, e, out[nr:])
     return ok
 
 
@@ -658,33 +664,16 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
             _reference(a, ref, th_d, de, False)
             for i in range(nj):
                 e[i] = th_d[i] - z[i] - noise_now[i]
-            nk = Ak.shape[0]
-            xn = np.empty(nk)
-            for i in range(nj):
-                acc_i = 0.0
-                for k in range(nk):
-                    acc_i += Ck[i, k] * xk[k]
-                for k in range(nj):
-                    acc_i += Dk[i, k] * e[k]
-                tau_held[i] = acc_i
-            for i in range(nk):
-                acc_i = 0.0
-                for k in range(nk):
-                    acc_i += Ak[i, k] * xk[k]
-                for k in range(nj):
-                    acc_i += Bk[i, k] * e[k]
-                xn[i] = acc_i
-            for i in range(nk):
-                xk[i] = xn[i]
+            xn = np.empty(Ak.shape[0])
+            _affine(Ck, xk, Dk, e, tau_held)
+            _affine(Ak, xk, Bk, e, xn)
+            xk[:] = xn
         t = a
         f_ok = _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L, f0)
         counts[0] += 1
         # output at the segment start
         if i_out < seg_out_end[s] and abs(t_grid[i_out] - t) <= 1e-12 * max(1.0, t):
-            for i in range(nr):
-                X_out[i_out, i] = z[i]
-            for i in range(nj):
-                tau_out[i_out, i] = tau[i]
+            _record(X_out, tau_out, i_out, z, tau)
             i_out += 1
         need_jac = True
         h_acc = 0.0
@@ -805,10 +794,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
             if age >= jac_age:
                 need_jac = True
             if hit and i_out < seg_out_end[s] and abs(t_grid[i_out] - t) <= 1e-12 * max(1.0, t):
-                for i in range(nr):
-                    X_out[i_out, i] = z[i]
-                for i in range(nj):
-                    tau_out[i_out, i] = tau[i]
+                _record(X_out, tau_out, i_out, z, tau)
                 i_out += 1
         if status != OK:
             break
