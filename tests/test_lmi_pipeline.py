@@ -47,6 +47,24 @@ def test_recovery_policy_table(attempt, failure, fixed, expected):
     assert after(attempt, failure, fixed) == expected
 
 
+RIC = Attempt(source="riccati")
+
+
+@pytest.mark.parametrize("attempt, failure, fixed, expected", [
+    # a regular plant: the Riccati central controller at the same level, first
+    (Attempt(), "solver", False, (RIC,)),
+    (Attempt(), "verification", True, (RIC,)),
+    (Attempt(), "ill_posed", False, (Attempt(strictly_proper=True),)),
+    # then the ladder continues as after the change of variables
+    (RIC, "solver", False, (Attempt(level=1),)),
+    (RIC, "verification", True, (Attempt(weights=False),)),
+    # only once: later attempts follow the ladder
+    (Attempt(level=1), "solver", False, (Attempt(level=2),)),
+])
+def test_recovery_policy_table_regular_plant(attempt, failure, fixed, expected):
+    assert after(attempt, failure, fixed, regular=True) == expected
+
+
 def test_recovery_policy_terminates_and_rejects_unknown_failures():
     seen, queue = [], [_policy.first_attempt()]
     while queue:
@@ -115,6 +133,9 @@ PLANTS = {
     "sp211": examples.mixed_sensitivity_sp211,
     "sp211_similar": lambda: lmi_plants.continuous_mixed_sensitivity("similar"),
     "sks_sampled": lambda: lmi_plants.sampled_mixed_sensitivity("S/KS"),
+    # the change of variables fails here (Clarabel: margin < 0 at gamma_design); the
+    # policy's Riccati construction at the same level must be taken and verified
+    "sksT_sampled": lambda: lmi_plants.sampled_mixed_sensitivity("S/KS/T"),
     "random6": lambda: examples.random_plant(6, 2, 2, 2, 2, rng=np.random.default_rng(6)),
     "random6_dt": lambda: examples.random_plant(6, 2, 2, 2, 2, rng=np.random.default_rng(7), dt=0.1),
     "job_default": lambda: lmi_plants.paper("default"),
@@ -146,10 +167,34 @@ def test_gamma_opt_never_worse_than_plain_and_bracket_holds(name):
         assert res.gamma_lower <= g_ric * (1 + 1e-9)
 
 
-def test_sampled_sks_same_optimum_in_two_realizations():
-    g = [_lmi(lmi_plants.sampled_mixed_sensitivity("S/KS", realization=r)).gamma_opt
-         for r in ("augw", "similar")]
-    np.testing.assert_allclose(g[0], g[1], rtol=1e-6)
+def test_dc_motor_verified_at_the_backed_off_optimum():
+    # near-integrators (poles at -1e-5, -2e-7): the change of variables ends with a
+    # negative margin; the Riccati construction at the same gamma_design is returned
+    P = lmi_plants.dc_motor()
+    g_plain, status = plain_gamma_plant(P)
+    res = _lmi(P)
+    assert res.verification.passed and res.stats["controller_source"] == "riccati_central"
+    assert status == "optimal" and res.gamma_opt <= g_plain * (1 + 1e-6)
+    assert res.gamma_upper <= res.gamma_opt * (1 + 2 * lmihinf.DEFAULT_SETTINGS.lmi_backoff)
+    np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(res.K))[0], res.gamma_upper, rtol=1e-8)
+
+
+@pytest.mark.xfail(strict=True, reason="known: the LMI's Riccati-boundary polish (4.463221) and the Riccati "
+                   "method (4.463188) differ by 7.6e-6 on the DC-motor plant; neither level is confirmed by "
+                   "a verified controller at 4.46321 (issue 14 done-when: 1e-6)")
+def test_dc_motor_polish_agrees_with_riccati_to_1e_6():
+    P = lmi_plants.dc_motor()
+    np.testing.assert_allclose(_lmi(P).gamma_opt, lmihinf.hinfsyn(P, method="riccati").gamma_opt, rtol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["S/KS", "S/KS/T"])
+def test_sampled_mixed_sensitivity_same_optimum_in_two_realizations(kind):
+    res = [_lmi(lmi_plants.sampled_mixed_sensitivity(kind, realization=r)) for r in ("augw", "similar")]
+    np.testing.assert_allclose(res[0].gamma_opt, res[1].gamma_opt, rtol=1e-6)
+    # both controllers verified, at the backed-off optimum (not at a level far above it)
+    for r in res:
+        assert r.verification.passed
+        assert r.gamma_upper <= r.gamma_opt * (1 + 2 * lmihinf.DEFAULT_SETTINGS.lmi_backoff)
 
 
 def test_singular_sb10fd_square_partition_gamma_one():

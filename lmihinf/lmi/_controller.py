@@ -14,16 +14,18 @@ of MATLAB's LimitGain); then the balanced-SVD reconstruction
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import control
 import numpy as np
 
+from .._errors import NumericalWarning
 from . import _tuning
 from ._change_of_variables import solve_change_of_variables
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
 
-__all__ = ["ControllerFailure", "Controller", "design_controller"]
+__all__ = ["ControllerFailure", "Controller", "design_controller", "riccati_controller"]
 
 
 class ControllerFailure(Exception):
@@ -47,13 +49,15 @@ class Controller:
         The change-of-variables solution, in the user's coordinates.
     margins : dict
         Smallest eigenvalue margins of the solved LMI, ``cov_t`` (the margin reached) and
-        ``cond_I_minus_XY``.
+        ``cond_I_minus_XY``; for the Riccati construction its design margins.
+    source : {"change_of_variables", "riccati_central"}
     """
 
     K: object
     X: np.ndarray
     Y: np.ndarray
     margins: dict
+    source: str = "change_of_variables"
 
 
 def _weights(R, S):
@@ -82,9 +86,14 @@ def design_controller(prep, gopt, gamma_design, attempt, settings, stats):
                                 build=info.build_time, solve=info.solve_time, gamma=gamma_design,
                                 weights=attempt.weights, strictly_proper=attempt.strictly_proper,
                                 margin=None if vals is None else vals["t"]))
-    if not info.ok or vals is None or not vals["t"] > 0:
+    # the iterate is a construction aid, not a certificate (the controller is verified
+    # independently): it is taken when its LMIs hold strictly in floating point, whatever
+    # Clarabel's status (an 'optimal_inaccurate' point with margin 1e-3 is as good as any)
+    strict = vals is not None and min(cov_margins.values()) > 0
+    if not strict:
         raise ControllerFailure("solver", f"the change-of-variables LMI at gamma={gamma_design:.10g} gave "
-                                f"status {info.status!r}" + ("" if vals is None else f", margin {vals['t']:.3e}"),
+                                f"status {info.status!r}" + ("" if vals is None else f", margin {vals['t']:.3e} (in floating "
+                                f"point {min(cov_margins.values()):.3e})"),
                                 info.status)
     try:
         Ak, Bk, Ck, Dk, cond = reconstruct(bs, vals["X"], vals["Y"], vals["Ahat"], vals["Bhat"],
@@ -99,3 +108,27 @@ def design_controller(prep, gopt, gamma_design, attempt, settings, stats):
     margins = dict(cov_margins, cov_t=vals["t"], cond_I_minus_XY=cond)
     return Controller(K=control.ss(Ak, Bk, Ck, Dk, prep.dt), X=sc.certificate_back(vals["X"], "S"),
                       Y=sc.certificate_back(vals["Y"], "R"), margins=margins)
+
+
+def riccati_controller(prep, gopt, gamma_design, attempt, settings, stats):
+    """The Glover-Doyle central controller at ``gamma_design`` (regular plants), or
+    ControllerFailure: the policy's alternative to a failed change of variables.
+
+    ``X``, ``Y`` of the result are the Riccati solutions ``X_inf``, ``Y_inf`` (not the
+    change-of-variables matrices); the controller is verified by the driver like any.
+    """
+    from .. import riccati  # the Riccati method is independent of this package
+    from .._errors import LmihinfError
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NumericalWarning)
+            r = riccati.synthesize(prep.P, gamma=gamma_design, settings=settings)
+    except LmihinfError as exc:
+        stats["solves"].append(dict(phase="controller", source="riccati", status=type(exc).__name__,
+                                    gamma=gamma_design))
+        raise ControllerFailure("solver", f"the Riccati central controller at gamma={gamma_design:.10g}: "
+                                f"{exc}") from exc
+    stats["solves"].append(dict(phase="controller", source="riccati", status="optimal", gamma=gamma_design))
+    return Controller(K=r.K, X=r.certificate.get("X"), Y=r.certificate.get("Y"),
+                      margins=dict(r.stats.get("design_margins") or {}), source="riccati_central")

@@ -31,11 +31,15 @@ class Attempt:
         Normalize the unknowns by the elimination certificates R, S.
     strictly_proper : bool
         ``D_K = 0`` (when ``I + D_K D22`` would be singular).
+    source : {"cov", "riccati"}
+        ``"cov"``: the change-of-variables LMI; ``"riccati"``: the Glover-Doyle central
+        controller at the same ``gamma_design`` (regular plants only).
     """
 
     level: int = 0
     weights: bool = True
     strictly_proper: bool = False
+    source: str = "cov"
 
 
 def first_attempt():
@@ -43,7 +47,7 @@ def first_attempt():
     return Attempt()
 
 
-def after(attempt, failure, fixed_gamma=False):
+def after(attempt, failure, fixed_gamma=False, regular=False):
     """The attempts to make after ``attempt`` failed with ``failure`` (a tuple, maybe empty).
 
     Parameters
@@ -55,13 +59,24 @@ def after(attempt, failure, fixed_gamma=False):
         shift of ``D22`` is impossible with this ``D_K``.
     fixed_gamma : bool
         A gamma was requested: the level cannot be backed off.
+    regular : bool
+        D12 and D21 have full rank (the Riccati formulas apply).
 
-    Rules: an ill-posed loop is re-posed with ``D_K = 0``; otherwise the next backoff
-    level with the R/S normalization; when the levels run out, the whole ladder once
-    more without it (degenerate certificates of singular plants).
+    Rules: on a regular plant, a failed first attempt is followed by the central
+    controller of the Riccati formulas at the same ``gamma_design`` (backing off costs
+    more than changing the construction: measured on the DC-motor and sampled S/KS/T
+    plants, benchmarks/results/lmi_vs_plain.json); a failed Riccati attempt continues
+    the ladder as its change-of-variables attempt would have. An ill-posed loop is
+    re-posed with ``D_K = 0``; otherwise the next backoff level with the R/S
+    normalization; when the levels run out, the whole ladder once more without it
+    (degenerate certificates of singular plants).
     """
     if failure not in FAILURES:
         raise ValueError(f"failure: expected one of {FAILURES}, found {failure!r}")
+    if attempt.source == "riccati":
+        return after(replace(attempt, source="cov"), "solver", fixed_gamma)
+    if regular and attempt == first_attempt() and failure != "ill_posed":
+        return (replace(attempt, source="riccati"),)
     if failure == "ill_posed":
         return () if attempt.strictly_proper else (replace(attempt, strictly_proper=True),)
     last = fixed_gamma or attempt.level + 1 >= len(BACKOFF_FACTORS)

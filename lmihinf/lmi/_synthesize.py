@@ -15,7 +15,7 @@ from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverE
 from .._result import HinfResult, verify_controller
 from .._settings import DEFAULT_SETTINGS
 from . import _policy, _tuning
-from ._controller import ControllerFailure, design_controller
+from ._controller import ControllerFailure, design_controller, riccati_controller
 from ._gamma_opt import gamma_optimal
 from ._prepare import prepare
 
@@ -85,8 +85,10 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        polished on the Riccati boundary on regular plants (:mod:`lmihinf.lmi._gamma_opt`).
     2. The controller: the change of variables of Scherer, Gahinet and Chilali (1997),
        eqs. (29)-(32), at ``gamma_design``; on failure the policy
-       (:func:`lmihinf.lmi._policy.after`) drops the R/S normalization, then backs off by
-       ``_tuning.BACKOFF_FACTORS`` times ``lmi_backoff``.
+       (:func:`lmihinf.lmi._policy.after`) takes, on regular plants, the Glover-Doyle
+       central controller at the same ``gamma_design`` (``stats["controller_source"]``
+       says which construction was returned), then drops the R/S normalization, then
+       backs off by ``_tuning.BACKOFF_FACTORS`` times ``lmi_backoff``.
     3. Every controller is verified by :func:`lmihinf._result.verify_controller`.
 
     References
@@ -119,10 +121,11 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         gamma_design = _design_level(gamma, gopt, attempt, prep, settings)
         try:
             with _stats.phase(stats, "controller"):
-                ctrl = design_controller(prep, gopt, gamma_design, attempt, settings, stats)
+                build = riccati_controller if attempt.source == "riccati" else design_controller
+                ctrl = build(prep, gopt, gamma_design, attempt, settings, stats)
         except ControllerFailure as exc:
             error = SolverError(str(exc), status=exc.status)
-            queue = list(_policy.after(attempt, exc.kind, gamma is not None)) + queue
+            queue = list(_policy.after(attempt, exc.kind, gamma is not None, prep.regular)) + queue
             notes.append(f"{exc} ({attempt})")
             continue
         with _stats.phase(stats, "verify"):
@@ -132,7 +135,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             return _result(P, ctrl, CL, ver, gopt, gamma_design, notes, stats)
         error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
         notes.append(f"verification failed at gamma_design {gamma_design:.10g}: {ver.summary()}")
-        queue = list(_policy.after(attempt, "verification", gamma is not None)) + queue
+        queue = list(_policy.after(attempt, "verification", gamma is not None, prep.regular)) + queue
     raise error
 
 
@@ -153,6 +156,7 @@ def _result(P, ctrl, CL, ver, gopt, gamma_design, notes, stats):
         stats["recoveries"] = list(notes)
     if notes:
         warnings.warn("LMI synthesis recovered: " + "; ".join(notes), NumericalWarning, stacklevel=3)
+    stats["controller_source"] = ctrl.source
     certificate = dict(R=gopt.R, S=gopt.S, X=ctrl.X, Y=ctrl.Y)
     return HinfResult(K=ctrl.K, gamma=upper, gamma_opt=float(gamma_opt), closed_loop=CL, method="lmi",
                       certificate=certificate, verification=ver, stats=_stats.finish(stats), plant=P,
