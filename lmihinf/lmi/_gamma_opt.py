@@ -6,8 +6,10 @@ Apkarian 1994, eqs. (4.18)-(4.20); Thm. 5.3 in discrete time):
 1. ``plain``: the user's blocks, orthonormal null-space bases, Clarabel at its default
    tolerances -- the plain formulation itself;
 2. ``scaled``: the initially scaled blocks (:mod:`lmihinf.lmi._scaling`) at
-   ``Settings.lmi_eps``; its certificates also normalize the controller stage's
-   unknowns (they are balanced; the plain ones, in the user's coordinates, are not);
+   ``Settings.lmi_eps``, unless the plain solve is certified within
+   ``_tuning.DUAL_GAP_RTOL`` by its own dual bound; its certificates also normalize the
+   controller stage's unknowns (they are balanced; the plain ones, in the user's
+   coordinates, are not);
 3. ``modal``: only when neither ended ``optimal``: a real modal state basis, then the
    initial scaling (:func:`lmihinf.lmi._scaling.modal_scaling`), the same data for any
    realization of the transfer function;
@@ -102,6 +104,12 @@ def _candidate(name, b, sc, dt, settings, stats, defaults):
                 R=back(e.R, "R"), S=back(e.S, "S"), Rs=e.R, Ss=e.S, gs=e.gamma, sc=sc, b=b)
 
 
+def _gap_closed(c):
+    """An 'optimal' solve whose certified dual bound is within DUAL_GAP_RTOL of its value."""
+    return bool(c and c["ok"] and c["lower"] is not None
+                and c["lower"] >= c["gamma"] * (1.0 - _tuning.DUAL_GAP_RTOL))
+
+
 def _near(cands, best, unit):
     """Scaled candidates with an iterate within NEAR_RTOL of the best value (or within
     ZERO_GAMMA of the data's unit level ``unit``, when gamma* ~ 0), best first."""
@@ -124,8 +132,11 @@ def gamma_optimal(prep, settings, stats):
     """Stage 2: the candidates' SDPs, the polish, the dual bound (see the module notes)."""
     dt = prep.dt
     modal, notes = None, []
-    cands = [c for c in (_candidate("plain", prep.b0, None, dt, settings, stats, True),
-                         _candidate("scaled", prep.bs, prep.scaling, dt, settings, stats, False)) if c]
+    plain = _candidate("plain", prep.b0, None, dt, settings, stats, True)
+    cands = [plain] if plain else []
+    if not _gap_closed(plain):
+        c = _candidate("scaled", prep.bs, prep.scaling, dt, settings, stats, False)
+        cands += [c] if c else []
     if not any(c["ok"] for c in cands):
         # neither is a certificate: a realization-independent basis
         modal = modal_scaling(prep.b0)

@@ -8,6 +8,12 @@ Each constant says why it has its value; measured values cite a result file.
 # than (issue 14), and a scaled solve within round-off of it brings nothing.
 TAKE_SCALED_RTOL = 1e-9
 
+# The scaled candidate is skipped when the plain solve ended 'optimal' with a certified
+# dual bound this close (relative) to its value: no formulation can then be lower by
+# more than this, so a second solve could only confirm it (measured: the job's default
+# plant, where the scaled solve also ends 'optimal' but 50 % above, costs a solve).
+DUAL_GAP_RTOL = 1e-6
+
 # A polished gamma_opt (Riccati boundary, regular plants) is taken only when it is not
 # above the best SDP value by more than this (relative): never worse than the plain SDP.
 POLISH_ABOVE_RTOL = 1e-6
