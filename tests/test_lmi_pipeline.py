@@ -65,14 +65,40 @@ def test_recovery_policy_table_regular_plant(attempt, failure, fixed, expected):
     assert after(attempt, failure, fixed, regular=True) == expected
 
 
+EXPLICIT = Attempt(source="explicit")
+
+
+@pytest.mark.parametrize("attempt, failure, fixed, regular, expected", [
+    # balanced coordinates, then the user's, then the change of variables
+    (EXPLICIT, "solver", False, False, (Attempt(source="explicit", weights=False),)),
+    (EXPLICIT, "verification", True, True, (Attempt(source="explicit", weights=False),)),
+    (Attempt(source="explicit", weights=False), "solver", False, True, (Attempt(),)),
+    (Attempt(source="explicit", weights=False), "ill_posed", True, False, (Attempt(),)),
+])
+def test_recovery_policy_table_explicit_first(attempt, failure, fixed, regular, expected):
+    assert after(attempt, failure, fixed, regular) == expected
+
+
+def test_first_attempt_is_explicit_in_continuous_time_only():
+    assert _policy.first_attempt(0.0) == EXPLICIT
+    assert _policy.first_attempt(0.1) == Attempt()
+
+
 def test_recovery_policy_terminates_and_rejects_unknown_failures():
-    seen, queue = [], [_policy.first_attempt()]
+    seen, queue = [], [_policy.first_attempt(0.1)]
     while queue:
         a = queue.pop(0)
         assert a not in seen
         seen.append(a)
         queue = list(after(a, "solver")) + queue
     assert len(seen) == 2 * (LAST + 1)
+    seen, queue = [], [_policy.first_attempt(0.0)]
+    while queue:
+        a = queue.pop(0)
+        assert a not in seen
+        seen.append(a)
+        queue = list(after(a, "verification", regular=True)) + queue
+    assert len(seen) == 2 + 1 + 2 * (LAST + 1)
     with pytest.raises(ValueError, match="failure"):
         after(Attempt(), "bogus")
 
@@ -202,3 +228,59 @@ def test_singular_sb10fd_square_partition_gamma_one():
     res = _lmi(P, gamma=1.0)
     assert res.verification.passed and res.gamma < 1.0
     np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(res.K))[0], res.gamma, rtol=1e-8)
+
+
+# --- the explicit controller formulas ----------------------------------------------------
+@pytest.mark.parametrize("rank_h", [3, 1, 0])
+def test_quadratic_gain_makes_the_inequality_strict(rank_h):
+    from lmihinf.lmi._explicit import quadratic_gain
+
+    rng = np.random.default_rng(11 + rank_h)
+    n, m = 5, 3
+    J = rng.standard_normal((m, n))
+    F = rng.standard_normal((rank_h, m))
+    H = F.T @ F
+    # Q0 negative on the null space of J's high-gain part: a solvable instance
+    Z0 = rng.standard_normal((m, n))
+    W = rng.standard_normal((n, n))
+    Q0 = -(W @ W.T + 0.1 * np.eye(n)) - (Z0.T @ J + J.T @ Z0) - Z0.T @ H @ Z0
+    Z = quadratic_gain(Q0, J, H)
+    assert Z is not None
+    Q = Q0 + Z.T @ J + J.T @ Z + Z.T @ H @ Z
+    assert np.linalg.eigvalsh(0.5 * (Q + Q.T))[-1] < 0
+
+
+def test_quadratic_gain_reports_an_unsolvable_instance():
+    from lmihinf.lmi._explicit import quadratic_gain
+
+    # J = 0, H = 0: Q0 + He(Z^T J) = Q0 for every Z, and Q0 is not negative
+    assert quadratic_gain(np.diag([-1.0, 1.0]), np.zeros((1, 2)), np.zeros((1, 1))) is None
+
+
+@pytest.mark.parametrize("name", ["sb10fd", "tf1", "random6"])
+def test_explicit_variables_satisfy_the_change_of_variables_lmi(name):
+    from lmihinf.lmi._change_of_variables import cov_lmis
+    from lmihinf.lmi._elimination import solve_center
+    from lmihinf.lmi._explicit import explicit_variables
+
+    P = dict(sb10fd=examples.sb10fd_example, tf1=lambda: lmi_plants.compleib("TF1"),
+             random6=PLANTS["random6"])[name]()
+    b = P.blocks
+    g_plain, _ = plain_gamma_plant(P)
+    gamma = 1.05 * g_plain
+    R, S, margins, _ = solve_center(b, 0.0, gamma, 0.05 * gamma, lmihinf.DEFAULT_SETTINGS)
+    assert min(margins.values()) > 0
+    main, coupling = cov_lmis(b, 0.0, gamma, S, R, *explicit_variables(b, R, S, gamma), np.block, np.eye,
+                              np.zeros)
+    assert np.linalg.eigvalsh(0.5 * (main + main.T))[-1] < 0
+    assert np.linalg.eigvalsh(coupling)[0] > 0
+
+
+def test_singular_tf1_gets_a_verified_controller_from_the_explicit_formulas():
+    # COMPleib TF1 (D12 rank deficient): every change-of-variables attempt used to fail
+    P = lmi_plants.compleib("TF1")
+    g_plain, status = plain_gamma_plant(P)
+    res = _lmi(P)
+    assert res.verification.passed and res.stats["controller_source"] == "explicit"
+    assert status == "optimal" and res.gamma_opt <= g_plain * (1 + 1e-6)
+    np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(res.K))[0], res.gamma_upper, rtol=1e-8)

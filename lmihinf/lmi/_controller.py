@@ -22,10 +22,13 @@ import numpy as np
 
 from .._errors import NumericalWarning
 from . import _tuning
-from ._change_of_variables import solve_change_of_variables
+from ._change_of_variables import cov_lmis, solve_change_of_variables
+from ._elimination import solve_center
+from ._explicit import explicit_variables
+from ._linalg import min_eig
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
 
-__all__ = ["ControllerFailure", "Controller", "design_controller", "riccati_controller"]
+__all__ = ["ControllerFailure", "Controller", "design_controller", "explicit_controller", "riccati_controller"]
 
 
 class ControllerFailure(Exception):
@@ -50,7 +53,7 @@ class Controller:
     margins : dict
         Smallest eigenvalue margins of the solved LMI, ``cov_t`` (the margin reached) and
         ``cond_I_minus_XY``; for the Riccati construction its design margins.
-    source : {"change_of_variables", "riccati_central"}
+    source : {"explicit", "change_of_variables", "riccati_central"}
     """
 
     K: object
@@ -132,3 +135,57 @@ def riccati_controller(prep, gopt, gamma_design, attempt, settings, stats):
     stats["solves"].append(dict(phase="controller", source="riccati", status="optimal", gamma=gamma_design))
     return Controller(K=r.K, X=r.certificate.get("X"), Y=r.certificate.get("Y"),
                       margins=dict(r.stats.get("design_margins") or {}), source="riccati_central")
+
+
+def _balancing(R, S):
+    """``T`` with ``T^{-1} R T^{-T} = T^T S T`` diagonal (the certificates balanced,
+    eigenvalues floored at WEIGHT_FLOOR as in :func:`_weights`)."""
+    Lr, Ls = _weights(R, S)
+    _, sig, Vt = np.linalg.svd(Ls.T @ Lr)
+    return Lr @ Vt.T / np.sqrt(sig)[None, :]
+
+
+def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
+    """Stage 3 without a controller SDP (continuous time): the most interior (R, S) at
+    ``gamma_design`` (:func:`lmihinf.lmi._elimination.solve_center`), in the state
+    coordinates that balance gamma_opt's certificates, then the explicit formulas of
+    :mod:`lmihinf.lmi._explicit` and the reconstruction; ControllerFailure otherwise.
+
+    The coordinates: measured on the flagship, COMPleib and mixed-sensitivity plants
+    (benchmarks/results/lmi_vs_plain.json), the user's and the initially scaled ones
+    leave the center problem without a strictly feasible iterate far more often.
+    """
+    T = _balancing(gopt.R, gopt.S) if attempt.weights else np.eye(prep.b0["A"].shape[0])
+    b = dict(prep.b0)
+    b["A"] = np.linalg.solve(T, b["A"] @ T)
+    b["B1"], b["B2"] = np.linalg.solve(T, b["B1"]), np.linalg.solve(T, b["B2"])
+    b["C1"], b["C2"] = b["C1"] @ T, b["C2"] @ T
+    cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
+    R, S, cm, info = solve_center(b, prep.dt, gamma_design, cap, settings)
+    rec = dict(phase="controller", source="explicit", weights=attempt.weights, status=info.status, iterations=info.iterations,
+               build=info.build_time, solve=info.solve_time, gamma=gamma_design,
+               margin=None if cm is None else min(cm.values()))
+    stats["solves"].append(rec)
+    if cm is None or not min(cm.values()) > 0:
+        raise ControllerFailure("solver", f"the center of the elimination LMIs at gamma={gamma_design:.10g} is "
+                                f"not strictly feasible (status {info.status!r}"
+                                + ("" if cm is None else f", margin {min(cm.values()):.3e}") + ")", info.status)
+    v = explicit_variables(b, R, S, gamma_design)
+    if v is None:
+        raise ControllerFailure("solver", f"the explicit formulas found no gain at gamma={gamma_design:.10g}")
+    main, coupling = cov_lmis(b, 0.0, gamma_design, S, R, *v, np.block, np.eye, np.zeros)
+    margins = dict(cm, cov_main=min_eig(-main), cov_coupling=min_eig(coupling))
+    rec["cov_margin"] = margins["cov_main"]
+    if not margins["cov_main"] > 0:
+        raise ControllerFailure("solver", f"the explicit controller variables at gamma={gamma_design:.10g} leave "
+                                f"the change-of-variables LMI at margin {margins['cov_main']:.3e}")
+    try:
+        Ak, Bk, Ck, Dk, cond = reconstruct(b, S, R, *v)
+        Ak, Bk, Ck, Dk = loop_shift(prep.P.D22, Ak, Bk, Ck, Dk, settings.rank_rtol)
+    except IllPosedLoopError as exc:
+        raise ControllerFailure("ill_posed", str(exc)) from exc
+    except Exception as exc:  # I - X Y singular
+        raise ControllerFailure("solver", str(exc)) from exc
+    Ti = np.linalg.inv(T)
+    return Controller(K=control.ss(Ak, Bk, Ck, Dk, prep.dt), X=Ti.T @ S @ Ti, Y=T @ R @ T.T,
+                      margins=dict(margins, cond_I_minus_XY=cond), source="explicit")

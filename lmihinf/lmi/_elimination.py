@@ -41,7 +41,7 @@ import scipy.linalg as sla
 from ._linalg import min_eig, null_basis
 from ._solve import SolveInfo, solve
 
-__all__ = ["Elimination", "elimination_lmis", "solve_elimination"]
+__all__ = ["Elimination", "elimination_lmis", "solve_elimination", "solve_center"]
 
 
 def _projections(b, rank_rtol, sparse=True):
@@ -172,3 +172,35 @@ def solve_elimination(b, dt, settings, sparse=True, defaults=False):
     margins = dict(elimination_R=min_eig(-LRv), elimination_S=min_eig(-LSv), coupling_RS=min_eig(Cv))
     duals = [None if c.dual_value is None else np.asarray(c.dual_value, float) for c in cons[:2]]
     return Elimination(gv, Rv, Sv, info, margins, duals[0], duals[1], TR, TS)
+
+
+def solve_center(b, dt, gamma, cap, settings):
+    """The most interior (R, S) of (4.18)-(4.20) at the fixed level ``gamma``.
+
+    ``max t`` subject to ``LR <= -t I``, ``LS <= -t I``, ``[[R, I], [I, S]] >= t I`` and
+    ``t <= cap`` (the cap keeps the problem bounded without a bound on R, S, which would
+    bias the point on stiff plants). The iterate is a construction aid, never a
+    certificate: the caller checks its margins in floating point.
+
+    Returns
+    -------
+    (R, S, margins, info)
+        ``margins`` the smallest eigenvalues of ``-LR``, ``-LS`` and of the coupling at
+        the returned point, evaluated in floating point (None without an iterate).
+    """
+    t0 = time.perf_counter()
+    n = b["A"].shape[0]
+    TR, TS = _projections(b, settings.rank_rtol, sparse=False)
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    t = cp.Variable()
+    LR, LS, Cp = elimination_lmis(b, dt, R, S, gamma, TR, TS, cp.bmat, np.eye)
+    sym = lambda M: 0.5 * (M + M.T)  # noqa: E731 - exact symmetry of the cone arguments
+    cons = [sym(LR) << -t * np.eye(LR.shape[0]), sym(LS) << -t * np.eye(LS.shape[0]),
+            Cp >> t * np.eye(2 * n), t <= cap]
+    info = solve(cp.Problem(cp.Maximize(t), cons), settings, build_time=time.perf_counter() - t0)
+    if R.value is None or S.value is None:
+        return None, None, None, info
+    Rv, Sv = 0.5 * (R.value + R.value.T), 0.5 * (S.value + S.value.T)
+    LRv, LSv, Cv = elimination_lmis(b, dt, Rv, Sv, gamma, TR, TS, np.block, np.eye)
+    return Rv, Sv, dict(center_R=min_eig(-LRv), center_S=min_eig(-LSv), center_coupling=min_eig(Cv)), info

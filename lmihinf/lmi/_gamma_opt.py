@@ -14,7 +14,7 @@ Apkarian 1994, eqs. (4.18)-(4.20); Thm. 5.3 in discrete time):
    initial scaling (:func:`lmihinf.lmi._scaling.modal_scaling`), the same data for any
    realization of the transfer function;
 4. ``rescaled``: only when no scaled solve is within ``_tuning.NEAR_RTOL`` of the best
-   value: the coordinates that equalize the diagonals of the best R, S (their
+   value and the best is not certified by its dual bound: the coordinates that equalize the diagonals of the best R, S (their
    certificates normalize the controller stage).
 
 Only a solve with status ``optimal`` is a certificate. The SDP value reported is the
@@ -148,7 +148,7 @@ def gamma_optimal(prep, settings, stats):
     if not cands:
         return None
     best, certified = _best(cands)
-    if not _near(cands, best, prep.unit):
+    if not _near(cands, best, prep.unit) and not _gap_closed(best):
         # no scaled solve at the best level (the scaled one can end "optimal" 50 % above
         # the plain one, measured on the job's default plant): re-scale from the best
         # certificates, for the controller stage's normalization and a third estimate

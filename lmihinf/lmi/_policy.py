@@ -28,12 +28,14 @@ class Attempt:
         Index into ``_tuning.BACKOFF_FACTORS`` (``gamma_design = (1 + factor *
         lmi_backoff) gamma_opt``; ignored when a gamma was requested).
     weights : bool
-        Normalize the unknowns by the elimination certificates R, S.
+        Normalize the unknowns by the elimination certificates R, S (for ``"explicit"``:
+        solve the center in the state coordinates that balance them).
     strictly_proper : bool
         ``D_K = 0`` (when ``I + D_K D22`` would be singular).
-    source : {"cov", "riccati"}
-        ``"cov"``: the change-of-variables LMI; ``"riccati"``: the Glover-Doyle central
-        controller at the same ``gamma_design`` (regular plants only).
+    source : {"explicit", "cov", "riccati"}
+        ``"explicit"``: the most interior (R, S) and the explicit formulas (continuous
+        time); ``"cov"``: the change-of-variables LMI; ``"riccati"``: the Glover-Doyle
+        central controller at the same ``gamma_design`` (regular plants only).
     """
 
     level: int = 0
@@ -42,9 +44,10 @@ class Attempt:
     source: str = "cov"
 
 
-def first_attempt():
-    """The attempt the controller stage starts with."""
-    return Attempt()
+def first_attempt(dt=0.0):
+    """The attempt the controller stage starts with: the explicit formulas in continuous
+    time (no controller SDP), the change of variables in discrete time."""
+    return Attempt(source="explicit") if dt == 0 else Attempt()
 
 
 def after(attempt, failure, fixed_gamma=False, regular=False):
@@ -62,7 +65,8 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
     regular : bool
         D12 and D21 have full rank (the Riccati formulas apply).
 
-    Rules: on a regular plant, a failed first attempt is followed by the central
+    Rules: a failed explicit construction is repeated in the user's coordinates, then
+    followed by the change of variables at the same level; on a regular plant, a failed first attempt is followed by the central
     controller of the Riccati formulas at the same ``gamma_design`` (backing off costs
     more than changing the construction: measured on the DC-motor and sampled S/KS/T
     plants, benchmarks/results/lmi_vs_plain.json); a failed Riccati attempt continues
@@ -73,9 +77,14 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
     """
     if failure not in FAILURES:
         raise ValueError(f"failure: expected one of {FAILURES}, found {failure!r}")
+    if attempt.source == "explicit":
+        # balanced certificate coordinates first, then the user's (measured: the DC-motor
+        # plant's center is strictly feasible only in the latter)
+        return (replace(attempt, weights=False),) if attempt.weights else (replace(attempt, source="cov",
+                                                                                   weights=True),)
     if attempt.source == "riccati":
         return after(replace(attempt, source="cov"), "solver", fixed_gamma)
-    if regular and attempt == first_attempt() and failure != "ill_posed":
+    if regular and attempt == Attempt() and failure != "ill_posed":
         return (replace(attempt, source="riccati"),)
     if failure == "ill_posed":
         return () if attempt.strictly_proper else (replace(attempt, strictly_proper=True),)

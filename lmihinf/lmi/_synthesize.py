@@ -15,7 +15,7 @@ from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverE
 from .._result import HinfResult, verify_controller
 from .._settings import DEFAULT_SETTINGS
 from . import _policy, _tuning
-from ._controller import ControllerFailure, design_controller, riccati_controller
+from ._controller import ControllerFailure, design_controller, explicit_controller, riccati_controller
 from ._gamma_opt import gamma_optimal
 from ._prepare import prepare
 
@@ -34,6 +34,9 @@ def _design_level(gamma, gopt, attempt, prep, settings):
     tiny = gopt.gamma_opt <= _tuning.ZERO_GAMMA * prep.unit
     extra = b * settings.lmi_backoff / prep.scaling.gamma_factor if tiny else 0.0
     return (1.0 + b) * gopt.gamma_opt + extra
+
+
+_BUILDERS = dict(explicit=explicit_controller, cov=design_controller, riccati=riccati_controller)
 
 
 def _raise_no_gamma(stats):
@@ -83,9 +86,11 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     1. gamma_opt: the elimination SDP of Gahinet and Apkarian (1994), eqs. (4.18)-(4.20)
        (Thm. 5.3 for dt > 0), solved plain and scaled; never above the plain value;
        polished on the Riccati boundary on regular plants (:mod:`lmihinf.lmi._gamma_opt`).
-    2. The controller: the change of variables of Scherer, Gahinet and Chilali (1997),
-       eqs. (29)-(32), at ``gamma_design``; on failure the policy
-       (:func:`lmihinf.lmi._policy.after`) takes, on regular plants, the Glover-Doyle
+    2. The controller at ``gamma_design``: in continuous time the most interior (R, S) of
+       (4.18)-(4.20) and the explicit formulas (:mod:`lmihinf.lmi._explicit`, after
+       Gahinet 1996) -- one SDP of the elimination's size; otherwise, or on failure, the
+       change of variables of Scherer, Gahinet and Chilali (1997), eqs. (29)-(32); on
+       its failure the policy (:func:`lmihinf.lmi._policy.after`) takes, on regular plants, the Glover-Doyle
        central controller at the same ``gamma_design`` (``stats["controller_source"]``
        says which construction was returned), then drops the R/S normalization, then
        backs off by ``_tuning.BACKOFF_FACTORS`` times ``lmi_backoff``.
@@ -115,13 +120,13 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     if gamma is not None and not gamma > gopt.gamma_opt:
         raise InfeasibleError(f"gamma={gamma:.10g} is not above the optimum gamma_opt={gopt.gamma_opt:.10g} "
                               "of the elimination LMIs: no controller achieves ||Tzw||_inf < gamma")
-    queue, error = [_policy.first_attempt()], None
+    queue, error = [_policy.first_attempt(prep.dt)], None
     while queue:
         attempt = queue.pop(0)
         gamma_design = _design_level(gamma, gopt, attempt, prep, settings)
         try:
             with _stats.phase(stats, "controller"):
-                build = riccati_controller if attempt.source == "riccati" else design_controller
+                build = _BUILDERS[attempt.source]
                 ctrl = build(prep, gopt, gamma_design, attempt, settings, stats)
         except ControllerFailure as exc:
             error = SolverError(str(exc), status=exc.status)
