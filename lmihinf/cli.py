@@ -53,6 +53,13 @@ def _positive_float(allow_zero=False):
     return parse
 
 
+def _damping_ratio(text):
+    v = _positive_float(allow_zero=True)(text)
+    if not v < 1:
+        raise argparse.ArgumentTypeError(f"expected a damping ratio in [0, 1), found {text!r}")
+    return v
+
+
 def _int_in(lo, hi=None):
     def parse(text):
         try:
@@ -138,6 +145,11 @@ def build_parser():
     m.add_argument("--sample-time", type=_positive_float(), default=None, metavar="TS",
                    help="sampled-data design: discretize the plant (ZOH) at TS seconds (0 < TS < --t-final), "
                         "design a discrete controller and simulate it held between samples")
+    m.add_argument("--min-damping", type=_damping_ratio, default=None, metavar="ZETA",
+                   help="also design with every closed-loop pole of the 2-mode robot loop at damping >= ZETA "
+                        "(0 <= ZETA < 1; the largest feasible value if ZETA is not) and simulate that controller")
+    m.add_argument("--max-pole-speed", type=_positive_float(), default=None, metavar="RAD_S",
+                   help="with (or without) --min-damping: closed-loop poles also inside |s| < RAD_S rad/s")
     m.add_argument("--quiet", action="store_true",
                    help="no progress display on stderr and no summary on stdout (errors and warnings only)")
 
@@ -249,7 +261,8 @@ def _run_manipulator(args):
     try:
         report = run_manipulator(args.out, method=args.method, t_final=args.t_final, sim_modes=args.modes,
                                  seed=args.seed, weights=args.weights, paper_weights=args.paper_weights,
-                                 simulate=not args.no_sim, sample_time=args.sample_time, progress=not args.quiet)
+                                 simulate=not args.no_sim, sample_time=args.sample_time, progress=not args.quiet,
+                                 min_damping=args.min_damping, max_pole_speed=args.max_pole_speed)
     except BaseException:
         _remove_empty(created)
         raise

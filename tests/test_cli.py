@@ -234,6 +234,9 @@ def _plant_file(tmp_path, name="plant.npz", **changes):
     (["manipulator", "--sample-time", "-0.1"], ["argument --sample-time: expected a finite number > 0"]),
     (["manipulator", "--sample-time", "5", "--t-final", "5"], ["--sample-time: expected a sampling time below "
                                                                "--t-final (5 s), found 5"]),
+    (["manipulator", "--min-damping", "1"], ["argument --min-damping: expected a damping ratio in [0, 1)"]),
+    (["manipulator", "--min-damping", "-0.1"], ["argument --min-damping: expected a finite number"]),
+    (["manipulator", "--max-pole-speed", "0"], ["argument --max-pole-speed: expected a finite number > 0"]),
     (["manipulator", "--bogus"], ["unrecognized arguments: --bogus"]),
     (["bogus"], ["argument COMMAND: invalid choice: 'bogus'"]),
     # synth: every option

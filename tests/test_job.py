@@ -269,3 +269,26 @@ def test_without_matplotlib_the_figures_are_skipped_with_advice(tmp_path, monkey
         r = run_manipulator(tmp_path, method="riccati", crosscheck=False, simulate=False, progress=False)
     assert "figures" not in r["times"] and not list(tmp_path.glob("*.png"))
     assert (tmp_path / "report.json").is_file() and (tmp_path / "report.md").is_file()
+
+
+@pytest.mark.slow
+def test_min_damping_design_is_certified_on_the_design_model(tmp_path):
+    # issue 15: --min-damping / --max-pole-speed through the job; the damping of the
+    # 2-mode robot loop is recomputed here from the written controller (eigenvalues of an
+    # independent construction), not read from the report
+    import control
+
+    from lmihinf.study.design import manipulator_model
+
+    r = run_manipulator(tmp_path, simulate=False, progress=False, figures=False, min_damping=0.1,
+                        max_pole_speed=2000.0)
+    d = r["damped_design"]
+    assert d["verified"] and d["requested_feasible"] and d["min_damping_used"] == 0.1
+    k = np.load(tmp_path / "controller_damped.npz")
+    K = control.ss(k["A"], k["B"], k["C"], k["D"])
+    ev = np.linalg.eigvals(robot_loop_matrix(manipulator_model(2), K))
+    zeta = -ev.real / np.abs(ev)
+    assert zeta.min() >= 0.1 - 1e-9 and np.abs(ev).max() < 2000.0
+    np.testing.assert_allclose(zeta.min(), d["loops"]["damped"]["robot_design_model"]["min_damping"], rtol=1e-9)
+    assert "### Damped design" in (tmp_path / "report.md").read_text()
+    assert r["simulated_design"] == "damped"

@@ -27,7 +27,7 @@ import numpy as np
 from .._errors import InfeasibleError, SolverError
 
 __all__ = ["damped_design", "modal_design_plant", "largest_feasible_damping", "tradeoff_sweep", "plot_tradeoff", "plot_pole_map",
-           "region_for"]
+           "region_for", "damped_report"]
 
 
 def region_for(min_damping, max_pole_speed=None):
@@ -107,7 +107,7 @@ def largest_feasible_damping(P, lo=0.0, hi=0.1, *, max_pole_speed=None, tol=5e-3
 
 
 def damped_design(min_damping=0.1, max_pole_speed=None, *, weights=None, robot=None, sim_modes=4, modal=True,
-                  settings=None):
+                  settings=None, robot_sim=None):
     """Design with the damping region, and compare with the unconstrained design.
 
     Parameters
@@ -122,6 +122,8 @@ def damped_design(min_damping=0.1, max_pole_speed=None, *, weights=None, robot=N
         Design model (default 2 modes).
     sim_modes : int or None
         Modes of the simulation model for the comparison (None: skip).
+    robot_sim : MacroMicroManipulator, optional
+        The simulation model itself, already derived (then ``sim_modes`` is ignored).
     modal : bool
         True (default): design on :func:`modal_design_plant` (the region then certifies
         the robot loop of the design model, flexible modes included); False: on the
@@ -142,7 +144,7 @@ def damped_design(min_damping=0.1, max_pole_speed=None, *, weights=None, robot=N
     from ..models import paper_plant
 
     robot_d = robot if robot is not None else _robot(2)
-    robot_s = _robot(sim_modes) if sim_modes else None
+    robot_s = robot_sim if robot_sim is not None else (_robot(sim_modes) if sim_modes else None)
     P = paper_plant(robot_d, weights=_check_weights(weights))
     Pm = modal_design_plant(robot_d, weights=weights) if modal else P
     free = lmihinf.hinfsyn(P, method="lmi")
@@ -155,8 +157,23 @@ def damped_design(min_damping=0.1, max_pole_speed=None, *, weights=None, robot=N
         if res is None:
             raise
     return dict(plant=P, design_plant=Pm, unconstrained=free, damped=res, min_damping_used=used,
+                min_damping_requested=float(min_damping),
                 requested_feasible=feasible, max_pole_speed=max_pole_speed,
                 loops=dict(unconstrained=_loops(free.K, P, robot_d, robot_s), damped=_loops(res.K, P, robot_d, robot_s)))
+
+
+def damped_report(d):
+    """The JSON-ready summary of a :func:`damped_design` result (the job's ``damped_design``)."""
+    h = d["damped"].objectives["hinf"]
+    reg = d["damped"].objectives.get("region", {})
+    loops = {which: {model: dict(min_damping=v["min_damping"], fastest=v["fastest"], stable=v["stable"])
+                     for model, v in models.items()} for which, models in d["loops"].items()}
+    return dict(region=str(region_for(d["min_damping_used"], d["max_pole_speed"])),
+                min_damping_requested=d.get("min_damping_requested", d["min_damping_used"]),
+                min_damping_used=d["min_damping_used"], requested_feasible=d["requested_feasible"],
+                max_pole_speed=d["max_pole_speed"], gamma=h["value"], gamma_bound=h["bound"],
+                gamma_unconstrained=float(d["unconstrained"].gamma), region_value=reg.get("value"),
+                verified=bool(d["damped"].passed), controller_order=int(d["damped"].K.nstates), loops=loops)
 
 
 def tradeoff_sweep(P, dampings=(0.0, 0.05, 0.1, 0.2, 0.3), speeds=(None,), settings=None):

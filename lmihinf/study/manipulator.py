@@ -91,16 +91,32 @@ class _Job:
     figures: bool
     t_transient: float
     crosscheck: bool
+    min_damping: float | None = None
+    max_pole_speed: float | None = None
     robot_d: object = None
     robot_s: object = None
     warmup: object = None
     designs: dict = field(default_factory=dict)
+    damped: dict | None = None
     sims: dict = field(default_factory=dict)
     files: list = field(default_factory=list)
 
     @property
     def simulated(self):
         return self.designs["paper_weights" if self.paper_weights else "default"]
+
+    @property
+    def region_requested(self):
+        return self.min_damping is not None or self.max_pole_speed is not None
+
+    @property
+    def simulated_label(self):
+        return "damped" if self.damped else "paper_weights" if self.paper_weights else "default"
+
+    @property
+    def simulated_K(self):
+        """The continuous controller that is simulated (the damped one when requested)."""
+        return self.damped["damped"].K if self.damped else self.simulated.result.K
 
 
 def _save_plant(path, P):
@@ -117,6 +133,9 @@ def _save_designs(job):
         _save_plant(job.out / plant_file, d.plant)
         write_controller(job.out / k_file, d.result.K)
         job.files += [plant_file, k_file]
+    if job.damped:
+        write_controller(job.out / "controller_damped.npz", job.damped["damped"].K)
+        job.files.append("controller_damped.npz")
 
 
 def _design_reports(job):
@@ -142,10 +161,14 @@ def _assemble(job, times):
     dd = reps["default"]
     report = dict(gamma_lmi=dd["gamma_lmi"], gamma_riccati=dd["gamma_riccati"], gamma_achieved=dd["gamma_achieved"],
                   gap=dd["gap"], method=job.method, theta_star=list(THETA_STAR),
-                  simulated_design="paper_weights" if job.paper_weights else "default",
+                  simulated_design=job.simulated_label,
                   default_design=dd, paper_weights_design=reps["paper_weights"])
     if "sampled" in reps:
         report["sampled_design"] = reps["sampled"]
+    if job.damped:
+        from .damping import damped_report
+
+        report["damped_design"] = damped_report(job.damped)
     for key, sim in job.sims.items():
         ctrl = "continuous" if key == "simulation" else f"discrete, Ts = {job.sample_time:g} s, held (ZOH)"
         report[key] = dict(sim_metrics(sim, job.t_transient), sim_modes=job.sim_modes, seed=job.seed, controller=ctrl)
@@ -162,7 +185,7 @@ def _assemble(job, times):
     return report
 
 
-def _validate(method, t_final, sim_modes, sample_time):
+def _validate(method, t_final, sim_modes, sample_time, min_damping=None, max_pole_speed=None):
     if method not in ("lmi", "riccati"):
         raise DimensionError(f"method: expected 'lmi' or 'riccati', found {method!r}")
     if not (isinstance(t_final, (int, float)) and np.isfinite(t_final) and t_final > 0):
@@ -171,11 +194,16 @@ def _validate(method, t_final, sim_modes, sample_time):
         raise DimensionError(f"sim_modes: expected an integer in 1..8, found {sim_modes!r}")
     if sample_time is not None and not (np.isfinite(sample_time) and 0 < sample_time < t_final):
         raise DimensionError(f"sample_time: expected 0 < sample_time < t_final, found {sample_time!r}")
+    if min_damping is not None and not (isinstance(min_damping, (int, float)) and 0 <= min_damping < 1):
+        raise DimensionError(f"min_damping: expected a damping ratio in [0, 1), found {min_damping!r}")
+    if max_pole_speed is not None and not (isinstance(max_pole_speed, (int, float)) and np.isfinite(max_pole_speed)
+                                           and max_pole_speed > 0):
+        raise DimensionError(f"max_pole_speed: expected a finite number > 0 (rad/s), found {max_pole_speed!r}")
 
 
 def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0, weights=None,
                     paper_weights=False, simulate=True, sample_time=None, progress=True, figures=True,
-                    t_transient=20.0, crosscheck=True):
+                    t_transient=20.0, crosscheck=True, min_damping=None, max_pole_speed=None):
     """Run the paper's study and write its results into ``out_dir``.
 
     Parameters
@@ -213,6 +241,13 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     crosscheck : bool
         Run the other method on every plant too (default). False leaves ``gamma_*`` of the
         other method and ``gap`` as None (for quick runs).
+    min_damping, max_pole_speed : float, optional
+        Either given: also design with the closed-loop poles of the design model in
+        ``Sector(min_damping) & Disk(0, max_pole_speed)``
+        (:func:`lmihinf.study.damping.damped_design`; the largest feasible damping when
+        the requested one is not) and simulate that controller; ``report["damped_design"]``
+        compares its loops (design LFT, 2-mode and simulation-mode robot) with the
+        unconstrained design's, and ``pole_map.png`` draws them with the region.
 
     Returns
     -------
@@ -224,10 +259,11 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     from ..sim._warmup import Warmup
 
     t_all = time.perf_counter()
-    _validate(method, t_final, sim_modes, sample_time)
+    _validate(method, t_final, sim_modes, sample_time, min_damping, max_pole_speed)
     job = _Job(out=Path(out_dir), method=method, t_final=t_final, sim_modes=sim_modes, seed=seed,
                weights=check_weights(weights), paper_weights=paper_weights, simulate=simulate,
-               sample_time=sample_time, figures=figures, t_transient=t_transient, crosscheck=crosscheck)
+               sample_time=sample_time, figures=figures, t_transient=t_transient, crosscheck=crosscheck,
+               min_damping=min_damping, max_pole_speed=max_pole_speed)
     job.out.mkdir(parents=True, exist_ok=True)
     pipe = _Pipeline(Progress(enabled=progress))
     both = "LMI and Riccati" if crosscheck else method
@@ -252,10 +288,14 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     if simulate or sim_modes != 2:
         job.robot_s = pipe.run("derivation_simulation_model", f"deriving the {sim_modes}-mode simulation model",
                                lambda: manipulator_model(sim_modes))
+    if job.region_requested:
+        job.damped = pipe.run("design_damped", "designing with the pole region (LMI, H-infinity channel)",
+                              lambda: _damped(job), _damped_message)
     pipe.run("save_designs", "", lambda: _save_designs(job))
     if simulate:
         pipe.run("compile_wait", "", lambda: job.warmup.wait(pipe.progress))
-        runs = [("simulation", job.simulated.result.K, f"{sim_modes} modes, continuous controller")]
+        runs = [("simulation", job.simulated_K, f"{sim_modes} modes, continuous "
+                 + ("damped controller" if job.damped else "controller"))]
         if sample_time is not None:
             runs.append(("simulation_sampled", job.designs["sampled"].result.K,
                          f"discrete controller, Ts = {sample_time:g} s"))
@@ -279,6 +319,19 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     return report
 
 
+def _damped(job):
+    from .damping import damped_design
+
+    return damped_design(0.0 if job.min_damping is None else job.min_damping, job.max_pole_speed,
+                         weights=job.weights, robot=job.robot_d, robot_sim=job.robot_s, sim_modes=None)
+
+
+def _damped_message(d):
+    h = d["damped"].objectives["hinf"]
+    extra = "" if d["requested_feasible"] else f" (requested {d['min_damping_requested']:g} infeasible)"
+    return f"min damping {d['min_damping_used']:.3g}{extra}, gamma = {h['value']:.6g}"
+
+
 def _no_matplotlib(job):
     """True (with a warning saying what to do) when matplotlib is missing: the figures are skipped."""
     import importlib.util
@@ -298,8 +351,23 @@ def _figures(job):
     labels = dict(default="default weights", paper_weights="paper's unit weights",
                   sampled=f"sampled, Ts = {job.sample_time:g} s" if job.sample_time else "")
     designs = [(f"{labels[k]} ({job.method})", d.result.closed_loop, d.result.gamma) for k, d in job.designs.items()]
-    return plots.save_figures(job.out, job.sims.get("simulation"), designs,
-                              t_zoom=min(job.t_transient, job.t_final / 2))
+    files = plots.save_figures(job.out, job.sims.get("simulation"), designs,
+                               t_zoom=min(job.t_transient, job.t_final / 2))
+    if job.damped:
+        import matplotlib.pyplot as plt
+
+        from .damping import plot_pole_map, region_for
+
+        d = job.damped
+        loops = d["loops"]
+        poles = {"unconstrained, 2-mode robot": loops["unconstrained"]["robot_design_model"]["poles"],
+                 "damped, 2-mode robot": loops["damped"]["robot_design_model"]["poles"]}
+        if "robot_simulation_model" in loops["damped"]:
+            poles[f"damped, {job.sim_modes}-mode robot"] = loops["damped"]["robot_simulation_model"]["poles"]
+        fig = plot_pole_map(poles, region_for(d["min_damping_used"], d["max_pole_speed"]), job.out / "pole_map.png")
+        plt.close(fig)
+        files = list(files) + ["pole_map.png"]
+    return files
 
 
 def sampling_study(sample_times=(0.005, 0.01, 0.02, 0.05), *, weights=None, method="lmi", t_final=20.0,

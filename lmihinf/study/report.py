@@ -76,6 +76,15 @@ def summary(r):
                      f"max |q| after {s['t_transient']:g} s = [{_fmt(s['max_abs_q_after_transient'], '.3e')}], "
                      f"peak |tau| = [{_fmt(s['peak_torque'], '.3g')}] N m"
                      + (" -- DIVERGED" if s["diverged"] else ""))
+    if "damped_design" in r:
+        d = r["damped_design"]
+        loops = d["loops"]["damped"]
+        lines.append(f"damped design ({d['region']}): gamma = {_fmt(d['gamma'], '.6g')} (unconstrained "
+                     f"{_fmt(d['gamma_unconstrained'], '.6g')}), min damping "
+                     + ", ".join(f"{m.replace('_', ' ')} {v['min_damping']:.3g}"
+                                 + ("" if v["stable"] else " UNSTABLE") for m, v in loops.items())
+                     + ("" if d["requested_feasible"] else
+                        f" -- requested {d['min_damping_requested']:g} infeasible, largest feasible used"))
     if "sampling_degradation" in r:
         g = r["sampling_degradation"]
         lines.append(f"sampled (Ts = {g['sample_time']:g} s): gamma {g['gamma_continuous']:.6g} -> "
@@ -105,11 +114,33 @@ def _design_md(title, d):
             t = d[key]
             slow = t.get("slowest", {})
             L.append(f"- Loop with the {label}: stable = {t['stable']}, min damping = {t['min_damping']:.4g}, "
-                     + (f"slowest pole Re = {slow.get('real', float('nan')):.4g} (time constant "
-                        f"{slow.get('time_constant', float('nan')):.4g} s), fastest |pole| = {t['fastest']['wn']:.4g} rad/s"
+                     + (f"slowest pole Re = {float(slow.get('real', 'nan')):.4g} (time constant "
+                        f"{float(slow.get('time_constant', 'nan')):.4g} s), fastest |pole| = "
+                        f"{float(t['fastest']['wn']):.4g} rad/s"
                         if slow else f"spectral radius = {t.get('spectral_radius', float('nan')):.6g}"))
     L.append("")
     return L
+
+
+def _damped_md(d):
+    names = dict(design_closed_loop="design LFT F_l(P, K)", robot_design_model="linearized robot, 2 modes",
+                 robot_simulation_model="linearized robot, simulation modes")
+    L = [f"### Damped design: poles in {d['region']}", "",
+         f"Requested minimum damping {d['min_damping_requested']:g}"
+         + (" (feasible)" if d["requested_feasible"] else f" infeasible; the largest feasible value "
+            f"{d['min_damping_used']:.4g} was used") + f"; H-infinity channel gamma = {_fmt(d['gamma'], '.6g')} "
+         f"(LMI bound {_fmt(d['gamma_bound'], '.6g')}; unconstrained design {_fmt(d['gamma_unconstrained'], '.6g')}); "
+         f"all objectives verified: {d['verified']}. The region is imposed on the 2-mode robot loop (the design "
+         "model with its modes as states); the simulation-mode loop is not certified.", "",
+         "| loop | unconstrained: min damping, fastest [rad/s], stable | damped: min damping, fastest [rad/s], stable |",
+         "|---|---|---|"]
+    for m, label in names.items():
+        u, v = d["loops"]["unconstrained"].get(m), d["loops"]["damped"].get(m)
+        if u is None or v is None:
+            continue
+        cell = lambda x: f"{x['min_damping']:.4g}, {x['fastest']:.4g}, {x['stable']}"  # noqa: E731
+        L.append(f"| {label} | {cell(u)} | {cell(v)} |")
+    return L + [""]
 
 
 def render_markdown(r):
@@ -122,6 +153,8 @@ def render_markdown(r):
     L += _design_md("The paper's unit weights", r["paper_weights_design"])
     if "sampled_design" in r:
         L += _design_md(f"Sampled-data design (Ts = {r['sampled_design']['sample_time']:g} s, ZOH)", r["sampled_design"])
+    if "damped_design" in r:
+        L += _damped_md(r["damped_design"])
     for key, title in (("simulation", "Nonlinear simulation"), ("simulation_sampled", "Nonlinear simulation, sampled controller")):
         if key not in r:
             continue
