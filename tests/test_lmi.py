@@ -124,7 +124,7 @@ def test_stiff_mixed_sensitivity_controller_verified():
     "sp211",
 ])
 def test_first_controller_solve_within_two_backoffs(name):
-    """One change-of-variables solve at the first backoff, no recovery, within
+    """One controller construction at the first backoff, no recovery, within
     (1 + 2 backoff) gamma_opt."""
     P = {"sb10fd": examples.sb10fd_example,
          "random8": lambda: examples.random_plant(8, 3, 2, 3, 2, rng=np.random.default_rng(1)),

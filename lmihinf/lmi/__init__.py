@@ -10,8 +10,11 @@ hinfnorm_lmi            bounded-real-lemma certificate of a system's H-infinity 
 
 The synthesis pipeline (one module per stage): ``_prepare`` (stabilizability,
 scaling) -> ``_gamma_opt`` (elimination SDP, plain and scaled candidates, polish,
-``_dual_bound``) -> ``_controller`` (one change-of-variables solve; attempts chosen by
-the pure policy ``_policy``) -> verification (:func:`lmihinf._result.verify_controller`).
+``_dual_bound``) -> ``_controller`` (continuous time: the most interior (R, S) at the
+design level, ``_elimination.solve_center``, and the explicit formulas of ``_explicit``;
+discrete time or on failure: one change-of-variables solve, then the Riccati
+construction on regular plants; attempts chosen by the pure policy ``_policy``) ->
+verification (:func:`lmihinf._result.verify_controller`).
 Tuning constants: ``_tuning``. Building blocks for other LMI designs (multi-objective
 synthesis): ``_change_of_variables.cov_lmis`` / ``solve_change_of_variables`` (the
 Scherer-Gahinet-Chilali LMIs), ``_reconstruct.reconstruct`` / ``loop_shift``,

@@ -128,26 +128,46 @@ def _best(cands):
     return best, bool(ok)
 
 
-def gamma_optimal(prep, settings, stats):
-    """Stage 2: the candidates' SDPs, the polish, the dual bound (see the module notes)."""
-    dt = prep.dt
-    modal, notes = None, []
-    plain = _candidate("plain", prep.b0, None, dt, settings, stats, True)
-    cands = [plain] if plain else []
-    if not _gap_closed(plain):
-        c = _candidate("scaled", prep.bs, prep.scaling, dt, settings, stats, False)
-        cands += [c] if c else []
+def _polish(prep, cands, best, certified, modal, settings, stats, notes):
+    """The Riccati-boundary polish (regular plants): ``(gamma, lower_riccati)`` or None.
+
+    On the user's blocks (the regularity margins are relative to the data as given),
+    then in the modal basis if the given realization defeats the test; taken only when
+    not above the best ``optimal`` SDP value (POLISH_ABOVE_RTOL).
+    """
+    bases = [prep.b0] + ([modal.apply(prep.b0)] if modal is not None else [])
+    starts = sorted({min(c["gamma"] for c in cands), best["gamma"]})
+    for bb, start in [(bb, g) for bb in bases for g in starts]:
+        pol = polish_gamma(bb, prep.dt, start, settings)
+        stats["solves"].append(dict(phase="polish", status=pol.status, tests=pol.tests, start=start,
+                                    gamma=pol.gamma, reason=pol.reason))
+        if pol.status != "converged":
+            continue
+        if certified and pol.gamma > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL):
+            return None
+        gap = abs(best["gamma"] / pol.gamma - 1.0)
+        if gap > _tuning.POLISH_WARN:
+            notes.append(f"the elimination SDP's best value {best['gamma']:.10g} is {gap:.2e} "
+                         f"(relative) from the Riccati-boundary polish {pol.gamma:.10g}, which is reported")
+        return pol.gamma, pol.lower
+    return None
+
+
+def _more_candidates(prep, cands, settings, stats):
+    """The scaled, modal and rescaled solves (module notes 2-4); returns ``modal``."""
+    dt, modal = prep.dt, None
+    c = _candidate("scaled", prep.bs, prep.scaling, dt, settings, stats, False)
+    cands += [c] if c else []
     if not any(c["ok"] for c in cands):
         # neither is a certificate: a realization-independent basis
         modal = modal_scaling(prep.b0)
         if modal is not None:
-            bm = modal.apply(prep.b0)
-            msc = modal.then(initial_scaling(bm, dt))
+            msc = modal.then(initial_scaling(modal.apply(prep.b0), dt))
             c = _candidate("modal", msc.apply(prep.b0), msc, dt, settings, stats, False)
             cands += [c] if c else []
     if not cands:
-        return None
-    best, certified = _best(cands)
+        return modal
+    best, _ = _best(cands)
     if not _near(cands, best, prep.unit) and not _gap_closed(best):
         # no scaled solve at the best level (the scaled one can end "optimal" 50 % above
         # the plain one, measured on the job's default plant): re-scale from the best
@@ -159,40 +179,45 @@ def gamma_optimal(prep, settings, stats):
                                    prep.b0["C2"].shape[0])
         b = more.apply(best["b"] if best["sc"] else prep.bs)
         c = _candidate("rescaled", b, base_sc.then(more), dt, settings, stats, False)
-        if c:
-            cands.append(c)
+        cands += [c] if c else []
+    return modal
+
+
+def gamma_optimal(prep, settings, stats):
+    """Stage 2: the candidates' SDPs, the polish, the dual bound (see the module notes).
+
+    The plain solve first; on a regular plant its polish next. The other candidates
+    are solved only when neither the plain solve's dual bound nor the polish settles
+    gamma_opt (measured: on random plants of 24 states the scaled solve costs as much as
+    the plain one, benchmarks/results/lmi_vs_plain.json).
+    """
+    notes, modal, pol = [], None, None
+    plain = _candidate("plain", prep.b0, None, prep.dt, settings, stats, True)
+    cands = [plain] if plain else []
+    if plain and prep.regular:
+        best, certified = _best(cands)
+        pol = _polish(prep, cands, best, certified, None, settings, stats, notes)
+    if pol is None and not _gap_closed(plain):
+        modal = _more_candidates(prep, cands, settings, stats)
+        if cands and prep.regular:
             best, certified = _best(cands)
+            pol = _polish(prep, cands, best, certified, modal, settings, stats, notes)
+    if not cands:
+        return None
+    best, certified = _best(cands)
     lowers = [c["lower"] for c in cands if c["lower"] is not None]
     gamma_lower = max(lowers) if lowers else None
     gamma_opt, source = best["gamma"], best["name"]
-    stats["polish"] = "skipped" if not prep.regular else "failed"
-    if prep.regular:
-        # on the user's blocks (the regularity margins are relative to the data as
-        # given), then in the modal basis if the given realization defeats the test
-        bases = [prep.b0] + ([modal.apply(prep.b0)] if modal is not None else [])
-        f = 1.0
-        tries = [(bb, start) for bb in bases for start in sorted({min(c["gamma"] for c in cands), best["gamma"]})]
-        for bb, start in tries:
-            pol = polish_gamma(bb, dt, start, settings)
-            stats["solves"].append(dict(phase="polish", status=pol.status, tests=pol.tests, start=start,
-                                        gamma=None if pol.gamma is None else pol.gamma / f, reason=pol.reason))
-            if pol.status == "converged":
-                g = pol.gamma / f
-                if not certified or g <= best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL):
-                    gap = abs(best["gamma"] / g - 1.0)
-                    if gap > _tuning.POLISH_WARN:
-                        notes.append(f"the elimination SDP's best value {best['gamma']:.10g} is {gap:.2e} "
-                                     f"(relative) from the Riccati-boundary polish {g:.10g}, which is reported")
-                    gamma_opt, source, certified = g, source + "+polish", True
-                    stats["polish"] = "converged"
-                    stats["gamma_lower_riccati"] = None if pol.lower is None else pol.lower / f
-                break
+    stats["polish"] = "skipped" if not prep.regular else "converged" if pol else "failed"
+    if pol is not None:
+        gamma_opt, source, certified = pol[0], source + "+polish", True
+        stats["gamma_lower_riccati"] = pol[1]
     if gamma_lower is not None and gamma_lower > gamma_opt:
         # a certified bound above the estimate: the estimate is wrong, the bound is not
         gamma_opt = gamma_lower
     stats.update(gamma_opt_sdp=best["gamma"], gamma_opt_source=source, gamma_opt_status=(
         "optimal" if certified else "estimate"), gamma_lower=gamma_lower)
-    # normalizers of the controller stage: the best scaled candidate's certificates
+    # normalizers of the change-of-variables stage: the best scaled candidate's certificates
     near = _near(cands, best, prep.unit)
     w = near[0] if near else [c for c in cands if c["sc"] is not None][-1] if len(cands) > 1 else None
     if w is None:

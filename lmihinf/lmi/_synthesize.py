@@ -115,8 +115,10 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         gopt = gamma_optimal(prep, settings, stats)
     if gopt is None:
         _raise_no_gamma(stats)
-    notes = list(gopt.notes) + ([] if gopt.certified else
-                                ["gamma_opt is an estimate: no elimination solve ended 'optimal'"])
+    # the SDP's distance from the polished value is information, not a recovery: in the
+    # stats only (the polished value is what is reported, and it is certified)
+    stats["gamma_opt_notes"] = list(gopt.notes)
+    notes = [] if gopt.certified else ["gamma_opt is an estimate: no elimination solve ended 'optimal'"]
     if gamma is not None and not gamma > gopt.gamma_opt:
         raise InfeasibleError(f"gamma={gamma:.10g} is not above the optimum gamma_opt={gopt.gamma_opt:.10g} "
                               "of the elimination LMIs: no controller achieves ||Tzw||_inf < gamma")

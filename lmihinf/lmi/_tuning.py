@@ -41,7 +41,7 @@ BACKOFF_FACTORS = (1.0, 4.0, 16.0, 64.0, 256.0)
 # accuracy); the backoff then has an additive part, this fraction of the unit level.
 ZERO_GAMMA = 1e-6
 
-# An SDP value this far (relative) above the polished one is reported in a NumericalWarning.
+# An SDP value this far (relative) from the polished one is noted in stats["gamma_opt_notes"].
 POLISH_WARN = 1e-3
 
 
