@@ -174,7 +174,7 @@ def solve_elimination(b, dt, settings, sparse=True, defaults=False):
     return Elimination(gv, Rv, Sv, info, margins, duals[0], duals[1], TR, TS)
 
 
-def solve_center(b, dt, gamma, cap, settings):
+def solve_center(b, dt, gamma, cap, settings, sparse=False):
     """The most interior (R, S) of (4.18)-(4.20) at the fixed level ``gamma``.
 
     ``max t`` subject to ``LR <= -t I``, ``LS <= -t I``, ``[[R, I], [I, S]] >= t I`` and
@@ -190,7 +190,7 @@ def solve_center(b, dt, gamma, cap, settings):
     """
     t0 = time.perf_counter()
     n = b["A"].shape[0]
-    TR, TS = _projections(b, settings.rank_rtol, sparse=False)
+    TR, TS = _projections(b, settings.rank_rtol, sparse=sparse)
     R = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     t = cp.Variable()

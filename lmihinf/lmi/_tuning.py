@@ -46,6 +46,7 @@ POLISH_WARN = 1e-3
 
 
 # Clarabel tolerance (eps_abs = eps_rel) of the most-interior-point (margin) problems of
-# the multi-objective and multi-model designs: their point need only be strictly
-# feasible, and every objective is verified afterwards.
+# the multi-objective and multi-model designs and of the controller stage's center
+# (lmi/_elimination.solve_center): their point need only be strictly feasible, and every
+# objective is verified afterwards.
 MARGIN_EPS = 1e-6
