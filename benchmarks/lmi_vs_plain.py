@@ -9,6 +9,7 @@ Per plant, each in a child process killed after ``--timeout`` s: the plain formu
 default tolerances, no scaling; it shares no code with ``lmihinf.lmi``) -- its gamma,
 status and wall time -- and ``hinfsyn(P, method="lmi")``: ``gamma_opt``,
 ``gamma_lower``, ``gamma_upper`` (the verified norm), the wall time and the phase times.
+Times are the minimum of three runs in the same child when the first is under 3 s.
 Reported: ``ratio`` = LMI time / plain time, ``not_worse`` = ``gamma_opt <= plain (1 +
 1e-6)`` (where the plain solve ended ``optimal``), and for the random plants the
 scaling exponents of both times against n (least squares on log t vs log n).
@@ -52,27 +53,38 @@ def _plant(group, name):
                 sb10fd=examples.sb10fd_example)[name]()
 
 
+def _timed(fn, repeat_below=3.0, repeats=3):
+    """``(first result, wall time)``: the minimum of ``repeats`` runs when the first takes
+    less than ``repeat_below`` s (the machine is shared; small plants are noisy)."""
+    t0 = time.perf_counter()
+    out = fn()
+    times = [time.perf_counter() - t0]
+    while times[0] < repeat_below and len(times) < repeats:
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return out, min(times)
+
+
 def _plain(group, name):
     from plain_elimination import plain_gamma_plant
 
     P = _plant(group, name)
-    t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        g, status = plain_gamma_plant(P)
-    return dict(gamma_plain=g, status_plain=status, t_plain=time.perf_counter() - t0, nx=P.nx)
+        (g, status), t = _timed(lambda: plain_gamma_plant(P))
+    return dict(gamma_plain=g, status_plain=status, t_plain=t, nx=P.nx)
 
 
 def _lmi(group, name):
     P = _plant(group, name)
-    t0 = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        r = lmihinf.hinfsyn(P, method="lmi")
-    t = time.perf_counter() - t0
+        r, t = _timed(lambda: lmihinf.hinfsyn(P, method="lmi"))
     s = r.stats
     return dict(gamma_opt=r.gamma_opt, gamma_lower=r.gamma_lower, gamma_upper=r.gamma_upper, t_lmi=t,
                 times=s["times"], source=s.get("gamma_opt_source"), polish=s.get("polish"),
+                controller_source=s.get("controller_source"),
                 solves=len(s["solves"]), controller_solves=sum(x["phase"] == "controller" for x in s["solves"]),
                 warnings=[str(w.message)[:200] for w in caught][:3])
 

@@ -194,12 +194,14 @@ def test_gamma_opt_never_worse_than_plain_and_bracket_holds(name):
 
 
 def test_dc_motor_verified_at_the_backed_off_optimum():
-    # near-integrators (poles at -1e-5, -2e-7): the change of variables ends with a
-    # negative margin; the Riccati construction at the same gamma_design is returned
+    # near-integrators (poles at -1e-5, -2e-7): the center in the balanced coordinates and
+    # the change of variables end with negative margins; a recovery of the policy (the
+    # center in the user's coordinates, or the Riccati construction) must give a verified
+    # controller at the first backoff level, not far above it
     P = lmi_plants.dc_motor()
     g_plain, status = plain_gamma_plant(P)
     res = _lmi(P)
-    assert res.verification.passed and res.stats["controller_source"] == "riccati_central"
+    assert res.verification.passed
     assert status == "optimal" and res.gamma_opt <= g_plain * (1 + 1e-6)
     assert res.gamma_upper <= res.gamma_opt * (1 + 2 * lmihinf.DEFAULT_SETTINGS.lmi_backoff)
     np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(res.K))[0], res.gamma_upper, rtol=1e-8)
