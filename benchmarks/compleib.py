@@ -135,9 +135,10 @@ def _stabilizable(plant):
 def category(rec):
     """Outcome of a returned controller: verified, unstable, marginal or norm>claim.
 
-    ``marginal``: every closed-loop pole has a negative real part, but the spectral
-    abscissa is not below ``-stability_rtol * ||A_cl||`` (lmihinf's scale-aware test): the
-    controller's gains are so large that stability is within round-off.
+    ``marginal``: every closed-loop pole has a negative real part, but not by lmihinf's
+    scale-aware margin (:func:`lmihinf._result.is_stable`: each eigenvalue's damping ratio
+    above ``stability_rtol`` plus the round-off level of the balanced closed loop):
+    stability is within round-off.
     """
     v = rec["value"]
     if v.get("verified"):
@@ -332,7 +333,8 @@ def markdown(data):
     out += ["## Per plant", "",
             "gamma_opt is each tool's optimum; 'achieved' is the closed-loop H-infinity norm of its controller "
             "computed here by `lmihinf.hinfnorm` (inf: unstable; **marginal**: poles in the left half plane "
-            "but not by lmihinf's scale-aware margin `1e-9 ||A_cl||`, i.e. huge controller gains). Times in "
+            "but not by lmihinf's scale-aware margin (each pole's damping ratio above `stability_rtol` plus the "
+            "round-off level of the balanced loop). Times in "
             "seconds (synthesis call; for a failure, the wall time until the error or the kill). "
             "Italics: the error class.", "",
             "| plant | nx | nw | nu | nz | ny | regular | LMI gamma_opt | LMI achieved | LMI t | "

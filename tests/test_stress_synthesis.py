@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 import stress_synthesis as ss
+import lmihinf
 from lmihinf import GeneralizedPlant, LmihinfError, hinfsyn
 
 FAST = ss.fast_members()
@@ -126,4 +127,19 @@ def test_full_family_against_reference(m):
         return
     r = _riccati(P)
     assert r.gamma_opt <= ref.gamma * (1.0 + 1e-8)
+    assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)
+
+
+def test_boundary_mode_to_data_precision_is_an_assumption_not_infeasibility():
+    # a sampled weight pole at z = 1 - 5e-11 that the PBH test computes as |z| = 1, while a
+    # stabilizing gain exists: the Riccati method must not claim "no stabilizing
+    # controller exists" (InfeasibleError) -- the LMI method designs a verified one
+    m = next(m for m in ss.members() if m.key == "lag2/A=1e-08/W1/W2=lead/SKST/dt=0.001/augw")
+    pl, P = _plant(m)
+    with pytest.raises(lmihinf.AssumptionError, match="boundary to the data's precision"):
+        lmihinf.hinfsyn(P, method="riccati")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+        r = lmihinf.hinfsyn(P, method="lmi")
+    assert r.verification.passed
     assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)

@@ -40,12 +40,32 @@ def require_regular(P, settings):
     failed = [it for it in rep.failures() if not (P.dt > 0 and it.key in _RANK_KEYS)]
     stab = [it for it in failed if it.key in ("stabilizable", "detectable")]
     if stab:
-        raise InfeasibleError(
-            "no stabilizing controller exists: " + "; ".join(
-                f"{it.name} fails ({it.details}); the assumption says {it.meaning}" for it in stab))
+        _raise_stabilizability(P, stab)
     if failed:
         raise AssumptionError(
             "the Riccati (Glover-Doyle) method's standard assumption(s) fail: " + "; ".join(
                 f"{it.name} fails ({it.details}); the assumption says {it.meaning}" for it in failed)
             + f". {LMI_HINT}.")
     return rep
+
+
+def _raise_stabilizability(P, stab):
+    """InfeasibleError when the PBH test and the O(n^3) witness agree that no stabilizing
+    controller exists; AssumptionError when the witness finds a stabilizing gain anyway
+    (a mode on the stability boundary to the data's precision: a sampled weight pole at
+    z = 1 - 5e-11 computed as |z| = 1; measured on tests/stress_synthesis.py's lag2
+    members with A = 1e-8 at dt = 1e-3)."""
+    from .._stabilizability import stabilizable
+
+    b = P.blocks
+    witness = dict(stabilizable=lambda: stabilizable(b["A"], b["B2"], P.dt),
+                   detectable=lambda: stabilizable(b["A"].T, b["C2"].T, P.dt))
+    text = lambda items: "; ".join(f"{it.name} fails ({it.details}); the assumption says {it.meaning}"  # noqa: E731
+                                   for it in items)
+    hard = [it for it in stab if not witness[it.key]()]
+    if hard:
+        raise InfeasibleError("no stabilizing controller exists: " + text(hard))
+    raise AssumptionError(
+        "a mode on the stability boundary to the data's precision: " + text(stab) + ", but a stabilizing "
+        "gain exists (its closed loop computes as stable), so the plant is neither clearly stabilizable nor "
+        f"clearly not; the Riccati method needs a margin from the boundary. {LMI_HINT}.")
