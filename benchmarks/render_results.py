@@ -376,15 +376,17 @@ def _mixed(d, damping):
                             for k in u) + "."]
     return out + [""]
 
-#: The LMI engine was redesigned on this date (issue 14, merge of branch h14-lmi): an LMI
-#: result measured before it describes code that no longer exists, and says so.
-LMI_REDESIGN = "2026-12-17"
-_LMI_RESULTS = ("compleib.json", "lmi_speed.json", "scaling.json")
+#: The LMI engine's controller stage was last redesigned at this time (issue 14: the
+#: explicit formulas, the gamma_opt stage's order): an LMI result measured before it
+#: describes code that no longer exists, and says so.
+LMI_REDESIGN = "2026-12-17T22:00"
+_LMI_RESULTS = ("compleib.json", "lmi_speed.json", "scaling.json", "mixed.json", "damping.json", "manipulator.json")
 
 
 def _stale_note(name, d):
-    if name in _LMI_RESULTS and str(d.get("date", "")) < LMI_REDESIGN:
-        return [f"*Measured on {str(d.get('date', '?'))[:10]}, before the LMI redesign of {LMI_REDESIGN}: "
+    when = str(d.get("date") or d.get("created") or "")
+    if name in _LMI_RESULTS and when < LMI_REDESIGN:
+        return [f"*Measured on {when[:16] or 'an unrecorded date'}, before the LMI redesign of {LMI_REDESIGN}: "
                 "its LMI figures describe the previous engine (not re-run since); the Riccati and "
                 "python-control figures are of the code of that date.*", ""]
     return []
@@ -419,7 +421,10 @@ def render(results=HERE / "results"):
     if "lmi_vs_plain.json" in present:
         out += _lmi_vs_plain(present["lmi_vs_plain.json"])
     if "mixed.json" in present:
-        out += _mixed(present["mixed.json"], present.get("damping.json"))
+        out += _stale_note("mixed.json", present["mixed.json"]) + _mixed(present["mixed.json"], present.get("damping.json"))
+        if "damping.json" in present:
+            out += ["(damping: " + _stale_note("damping.json", present["damping.json"])[0] + ")", ""] \
+                if _stale_note("damping.json", present["damping.json"]) else []
     if "compleib.json" in present:
         out += _stale_note("compleib.json", present["compleib.json"]) + _compleib(present["compleib.json"])
     if "riccati_speed.json" in present:
@@ -430,7 +435,7 @@ def render(results=HERE / "results"):
     if "scaling.json" in present:
         out += _stale_note("scaling.json", present["scaling.json"]) + _scaling(present["scaling.json"])
     if "manipulator.json" in present:
-        out += _manipulator(present["manipulator.json"])
+        out += _stale_note("manipulator.json", present["manipulator.json"]) + _manipulator(present["manipulator.json"])
     if "assumptions_speed.json" in present:
         out += _generic("Assumption report on large plants", present["assumptions_speed.json"],
                         "assumptions_speed.py")
