@@ -216,17 +216,43 @@ def test_polish_brackets_from_either_side():
         assert r.lower < r.gamma
 
 
-def test_polish_falls_back_to_sdp_value(monkeypatch):
-    """When the polish fails, gamma_opt is the best SDP value."""
+def test_polish_falls_back_to_the_riccati_method_then_to_sdp_value(monkeypatch):
+    """When the polish's tests fail, the Riccati method's gamma-iteration is the polish;
+    when that fails too, gamma_opt is the best SDP value."""
+    from lmihinf import riccati
     from lmihinf.lmi import _gamma_opt, _polish
 
     monkeypatch.setattr(_gamma_opt, "polish_gamma",
                         lambda b, dt, g, s: _polish.PolishResult("failed", None, "forced", 2))
     P = examples.sb10fd_example()
     res = lmihinf.hinfsyn(P, method="lmi")
+    assert res.stats["polish"] == "converged"
+    assert any(s.get("source") == "riccati_method" for s in res.stats["solves"])
+    np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-12)
+
+    def refuse(*a, **k):
+        raise lmihinf.AssumptionError("forced")
+
+    monkeypatch.setattr(riccati, "synthesize", refuse)
+    res = lmihinf.hinfsyn(P, method="lmi")
     assert res.stats["polish"] == "failed"
     assert res.gamma_opt == min(res.stats["gamma_opt_sdp"], res.gamma)
     assert res.verification.passed
+
+
+def test_sampled_pole_near_integrator_gamma_opt_matches_riccati():
+    # trust.json: the polish's first test fails on this sampled plant and the discrete
+    # SDP value is 12 % above the optimum; the Riccati method's iteration is taken
+    import stress_synthesis as ss
+    from test_stress_synthesis import _plant
+
+    m = next(m for m in ss.members() if m.key == "pole1e-5/A=0.0001/W1/W2=const/SKS/dt=0.001/augw")
+    _, P = _plant(m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+        res = lmihinf.hinfsyn(P, method="lmi")
+    assert res.verification.passed
+    np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-9)
 
 
 def test_polish_discrete_bilinear_image_matches_riccati():

@@ -21,13 +21,15 @@ Only a solve with status ``optimal`` is a certificate. The SDP value reported is
 lowest ``optimal`` one; a scaled solve replaces the plain one only when it is lower
 (:data:`_tuning.TAKE_SCALED_RTOL`), so the result is never above the plain SDP.
 On regular plants the value is then polished on the Riccati boundary
-(:mod:`lmihinf.lmi._polish`), taken only when not above the SDP value
+(:mod:`lmihinf.lmi._polish`; when its single tests fail, the Riccati method's
+gamma-iteration, whose failed tests are re-examined), taken only when not above the SDP value
 (:data:`_tuning.POLISH_ABOVE_RTOL`). ``gamma_lower`` is the largest certified dual
 bound of all solves (:mod:`lmihinf.lmi._dual_bound`), valid whatever their status.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -150,7 +152,31 @@ def _polish(prep, cands, best, certified, modal, settings, stats, notes):
             notes.append(f"the elimination SDP's best value {best['gamma']:.10g} is {gap:.2e} "
                          f"(relative) from the Riccati-boundary polish {pol.gamma:.10g}, which is reported")
         return pol.gamma, pol.lower
-    return None
+    return _riccati_polish(prep, best, certified, settings, stats)
+
+
+def _riccati_polish(prep, best, certified, settings, stats):
+    """The Riccati method's own gamma-iteration, when the polish's single tests fail.
+
+    Its failed tests are re-examined before "infeasible" (:mod:`lmihinf.riccati`); the
+    polish's are not (measured: sampled stress plants with a pole at -1e-5, where the
+    polish stops at its first test and the SDP value is 12 % above the optimum,
+    benchmarks/results/trust.json). Taken under the same rule as the polish.
+    """
+    from .. import riccati  # independent of this package
+    from .._errors import LmihinfError
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            g = float(riccati.synthesize(prep.P, settings=settings).gamma_opt)
+    except LmihinfError as exc:
+        stats["solves"].append(dict(phase="polish", source="riccati_method", status=type(exc).__name__))
+        return None
+    stats["solves"].append(dict(phase="polish", source="riccati_method", status="converged", gamma=g))
+    if certified and g > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL):
+        return None
+    return g, None
 
 
 def _more_candidates(prep, cands, settings, stats):
