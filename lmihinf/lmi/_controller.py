@@ -27,6 +27,7 @@ from ._elimination import solve_center
 from ._explicit import explicit_variables
 from ._linalg import min_eig
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
+from ._scaling import Scaling
 
 __all__ = ["ControllerFailure", "Controller", "design_controller", "explicit_controller", "riccati_controller"]
 
@@ -155,11 +156,10 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
     (benchmarks/results/lmi_vs_plain.json), the user's and the initially scaled ones
     leave the center problem without a strictly feasible iterate far more often.
     """
-    T = _balancing(gopt.R, gopt.S) if attempt.weights else np.eye(prep.b0["A"].shape[0])
-    b = dict(prep.b0)
-    b["A"] = np.linalg.solve(T, b["A"] @ T)
-    b["B1"], b["B2"] = np.linalg.solve(T, b["B1"]), np.linalg.solve(T, b["B2"])
-    b["C1"], b["C2"] = b["C1"] @ T, b["C2"] @ T
+    n, nu, ny = prep.b0["A"].shape[0], prep.b0["B2"].shape[1], prep.b0["C2"].shape[0]
+    sc = Scaling(T=_balancing(gopt.R, gopt.S) if attempt.weights else np.eye(n), du=np.ones(nu), dy=np.ones(ny),
+                 cw=1.0, cz=1.0, alpha=1.0)  # a state transformation only: K is unchanged by it
+    b = sc.apply(prep.b0)
     cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
     # a construction aid: MARGIN_EPS and the sparse null-space bases (measured on 12
     # plants: the same margins as at lmi_eps, 10-30 % fewer iterations; at 24 states the
@@ -190,6 +190,5 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
         raise ControllerFailure("ill_posed", str(exc)) from exc
     except Exception as exc:  # I - X Y singular
         raise ControllerFailure("solver", str(exc)) from exc
-    Ti = np.linalg.inv(T)
-    return Controller(K=control.ss(Ak, Bk, Ck, Dk, prep.dt), X=Ti.T @ S @ Ti, Y=T @ R @ T.T,
-                      margins=dict(margins, cond_I_minus_XY=cond), source="explicit")
+    return Controller(K=control.ss(Ak, Bk, Ck, Dk, prep.dt), X=sc.certificate_back(S, "S"),
+                      Y=sc.certificate_back(R, "R"), margins=dict(margins, cond_I_minus_XY=cond), source="explicit")
