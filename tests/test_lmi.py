@@ -244,14 +244,20 @@ def test_sampled_pole_near_integrator_gamma_opt_matches_riccati():
     # trust.json: the polish's first test fails on this sampled plant and the discrete
     # SDP value is 12 % above the optimum; the Riccati method's iteration is taken
     import stress_synthesis as ss
+    from test_stress_synthesis import _K as ss_controller
     from test_stress_synthesis import _plant
 
     m = next(m for m in ss.members() if m.key == "pole1e-5/A=0.0001/W1/W2=const/SKS/dt=0.001/augw")
-    _, P = _plant(m)
+    pl, P = _plant(m)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", lmihinf.NumericalWarning)
         res = lmihinf.hinfsyn(P, method="lmi")
     assert res.verification.passed
+    # independent of both methods: the verified bisection reference (a level at which a
+    # controller checked by the 30-digit norm exists) and the 30-digit norm of the loop
+    ref = ss.reference_gamma(pl)
+    assert res.gamma_opt <= ref.gamma * (1.0 + 1e-8)  # the SDP value was 12 % above it
+    assert res.gamma >= ss.hp_norm(pl, ss_controller(res)) * (1.0 - 1e-8)
     np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-9)
 
 

@@ -1,15 +1,21 @@
-r"""Stage 3 of the LMI pipeline: one controller from one change-of-variables solve.
+r"""Stage 3 of the LMI pipeline: the controller at ``gamma_design``, one construction per attempt.
 
-The Scherer-Gahinet-Chilali (1997) change-of-variables LMI
-(:mod:`lmihinf.lmi._change_of_variables`) at ``gamma_design`` is solved for its most
-interior point, on the plant scaled as the elimination solve whose certificates
-normalize it (:class:`lmihinf.lmi._gamma_opt.GammaOpt`), with its unknowns normalized by the
-elimination certificates R, S (``Y = Lr Yt Lr^T``, ``X = Ls Xt Ls^T``; the margin is
-relative to them) and bounded (``trace(Xt + Yt) <= rho``, controller variables
-``<= CONTROLLER_BOUND rho``, which bounds ``||D_K||`` and the controller's scale, the role
-of MATLAB's LimitGain); then the balanced-SVD reconstruction
-(:mod:`lmihinf.lmi._reconstruct`) and the loop shift of ``D22``. How the LMI is posed
-(normalization, ``D_K = 0``) is an :class:`lmihinf.lmi._policy.Attempt`.
+How it is built is an :class:`lmihinf.lmi._policy.Attempt`:
+
+* ``explicit`` (continuous time, the first attempt): the most interior (R, S) of the
+  elimination LMIs at ``gamma_design`` (:func:`lmihinf.lmi._elimination.solve_center`)
+  and the explicit formulas of :mod:`lmihinf.lmi._explicit` -- one SDP of the
+  elimination's size, no controller SDP;
+* ``cov``: the Scherer-Gahinet-Chilali (1997) change-of-variables LMI
+  (:mod:`lmihinf.lmi._change_of_variables`) solved for its most interior point, on the
+  plant scaled as the elimination solve whose certificates normalize it
+  (:class:`lmihinf.lmi._gamma_opt.GammaOpt`), its unknowns normalized by R, S and bounded
+  (``trace(Xt + Yt) <= rho``, controller variables ``<= CONTROLLER_BOUND rho``, which
+  bounds ``||D_K||`` and the controller's scale, the role of MATLAB's LimitGain);
+* ``riccati`` (regular plants): the Glover-Doyle central controller at the same level.
+
+The first two end in the balanced-SVD reconstruction (:mod:`lmihinf.lmi._reconstruct`)
+and the loop shift of ``D22``.
 """
 
 from __future__ import annotations
@@ -152,18 +158,19 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
     coordinates that balance gamma_opt's certificates, then the explicit formulas of
     :mod:`lmihinf.lmi._explicit` and the reconstruction; ControllerFailure otherwise.
 
-    The coordinates: measured on the flagship, COMPleib and mixed-sensitivity plants
-    (benchmarks/results/lmi_vs_plain.json), the user's and the initially scaled ones
-    leave the center problem without a strictly feasible iterate far more often.
+    The coordinates: in a development comparison on 16 of the plants of
+    benchmarks/lmi_vs_plain.py (not kept as a result file), the center was strictly
+    feasible far more often in these coordinates than in the user's or the initially
+    scaled ones; the policy retries in the user's coordinates.
     """
     n, nu, ny = prep.b0["A"].shape[0], prep.b0["B2"].shape[1], prep.b0["C2"].shape[0]
     sc = Scaling(T=_balancing(gopt.R, gopt.S) if attempt.weights else np.eye(n), du=np.ones(nu), dy=np.ones(ny),
                  cw=1.0, cz=1.0, alpha=1.0)  # a state transformation only: K is unchanged by it
     b = sc.apply(prep.b0)
     cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
-    # a construction aid: MARGIN_EPS and the sparse null-space bases (measured on 12
-    # plants: the same margins as at lmi_eps, 10-30 % fewer iterations; at 24 states the
-    # sparse bases halve the solve)
+    # a construction aid: MARGIN_EPS and the sparse null-space bases (a development
+    # comparison on 12 plants, not kept as a result file: the same strict margins as at
+    # lmi_eps with fewer iterations; the time is in benchmarks/results/lmi_vs_plain.json)
     R, S, cm, info = solve_center(b, prep.dt, gamma_design, cap, settings.replace(lmi_eps=_tuning.MARGIN_EPS),
                                   sparse=True)
     rec = dict(phase="controller", source="explicit", weights=attempt.weights, status=info.status, iterations=info.iterations,

@@ -84,8 +84,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     Notes
     -----
     1. gamma_opt: the elimination SDP of Gahinet and Apkarian (1994), eqs. (4.18)-(4.20)
-       (Thm. 5.3 for dt > 0), solved plain and scaled; never above the plain value;
-       polished on the Riccati boundary on regular plants (:mod:`lmihinf.lmi._gamma_opt`).
+       (Thm. 5.3 for dt > 0), solved plain, and scaled when neither its dual bound nor the
+       polish settles it; never above the plain value; polished on the Riccati boundary on
+       regular plants (:mod:`lmihinf.lmi._gamma_opt`).
     2. The controller at ``gamma_design``: in continuous time the most interior (R, S) of
        (4.18)-(4.20) and the explicit formulas (:mod:`lmihinf.lmi._explicit`, after
        Gahinet 1996) -- one SDP of the elimination's size; otherwise, or on failure, the
