@@ -422,9 +422,8 @@ def render(results=HERE / "results"):
         out += _lmi_vs_plain(present["lmi_vs_plain.json"])
     if "mixed.json" in present:
         out += _stale_note("mixed.json", present["mixed.json"]) + _mixed(present["mixed.json"], present.get("damping.json"))
-        if "damping.json" in present:
-            out += ["(damping: " + _stale_note("damping.json", present["damping.json"])[0] + ")", ""] \
-                if _stale_note("damping.json", present["damping.json"]) else []
+        stale = _stale_note("damping.json", present["damping.json"]) if "damping.json" in present else []
+        out += ["(damping: " + stale[0] + ")", ""] if stale else []
     if "compleib.json" in present:
         out += _stale_note("compleib.json", present["compleib.json"]) + _compleib(present["compleib.json"])
     if "riccati_speed.json" in present:

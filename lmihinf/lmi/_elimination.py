@@ -151,25 +151,19 @@ def solve_elimination(b, dt, settings, sparse=True, defaults=False):
     Elimination
     """
     t0 = time.perf_counter()
-    n = b["A"].shape[0]
-    TR, TS = _projections(b, settings.rank_rtol, sparse)
-    R = cp.Variable((n, n), symmetric=True)
-    S = cp.Variable((n, n), symmetric=True)
     g = cp.Variable()
-    LR, LS, Cp = elimination_lmis(b, dt, R, S, g, TR, TS, cp.bmat, np.eye)
-    sym = lambda M: 0.5 * (M + M.T)  # noqa: E731 - exact symmetry of the cone arguments
+    R, S, LR, LS, Cp, TR, TS = _posed(b, dt, g, settings, sparse)
     # No bound on R, S (measured: a bound of 1e8 per state, large enough not to bias
     # gamma, makes Clarabel start far from the solution and stop with NumericalError on
     # random plants; a tighter one biases gamma upward on stiff plants).
-    cons = [sym(LR) << 0, sym(LS) << 0, Cp >> 0]
+    cons = [_sym(LR) << 0, _sym(LS) << 0, Cp >> 0]
     prob = cp.Problem(cp.Minimize(g), cons)
     info = solve(prob, settings, build_time=time.perf_counter() - t0, defaults=defaults)
     if R.value is None or g.value is None:
         return Elimination(None, None, None, info, {}, None, None, TR, TS)
-    Rv, Sv = 0.5 * (R.value + R.value.T), 0.5 * (S.value + S.value.T)
     gv = float(g.value)
-    LRv, LSv, Cv = elimination_lmis(b, dt, Rv, Sv, gv, TR, TS, np.block, np.eye)
-    margins = dict(elimination_R=min_eig(-LRv), elimination_S=min_eig(-LSv), coupling_RS=min_eig(Cv))
+    Rv, Sv, (mR, mS, mC) = _evaluated(b, dt, R, S, gv, TR, TS)
+    margins = dict(elimination_R=mR, elimination_S=mS, coupling_RS=mC)
     duals = [None if c.dual_value is None else np.asarray(c.dual_value, float) for c in cons[:2]]
     return Elimination(gv, Rv, Sv, info, margins, duals[0], duals[1], TR, TS)
 
@@ -189,18 +183,35 @@ def solve_center(b, dt, gamma, cap, settings, sparse=False):
         the returned point, evaluated in floating point (None without an iterate).
     """
     t0 = time.perf_counter()
-    n = b["A"].shape[0]
-    TR, TS = _projections(b, settings.rank_rtol, sparse=sparse)
-    R = cp.Variable((n, n), symmetric=True)
-    S = cp.Variable((n, n), symmetric=True)
     t = cp.Variable()
-    LR, LS, Cp = elimination_lmis(b, dt, R, S, gamma, TR, TS, cp.bmat, np.eye)
-    sym = lambda M: 0.5 * (M + M.T)  # noqa: E731 - exact symmetry of the cone arguments
-    cons = [sym(LR) << -t * np.eye(LR.shape[0]), sym(LS) << -t * np.eye(LS.shape[0]),
-            Cp >> t * np.eye(2 * n), t <= cap]
+    R, S, LR, LS, Cp, TR, TS = _posed(b, dt, gamma, settings, sparse)
+    cons = [_sym(LR) << -t * np.eye(LR.shape[0]), _sym(LS) << -t * np.eye(LS.shape[0]),
+            Cp >> t * np.eye(Cp.shape[0]), t <= cap]
     info = solve(cp.Problem(cp.Maximize(t), cons), settings, build_time=time.perf_counter() - t0)
     if R.value is None or S.value is None:
         return None, None, None, info
-    Rv, Sv = 0.5 * (R.value + R.value.T), 0.5 * (S.value + S.value.T)
+    Rv, Sv, (mR, mS, mC) = _evaluated(b, dt, R, S, gamma, TR, TS)
+    return Rv, Sv, dict(center_R=mR, center_S=mS, center_coupling=mC), info
+
+
+def _sym(M):
+    return 0.5 * (M + M.T)  # exact symmetry of the cone arguments
+
+
+def _posed(b, dt, gamma, settings, sparse):
+    """The variables R, S and the expressions (4.18)-(4.20) at ``gamma`` (a number or a
+    cvxpy variable), with the projections used."""
+    n = b["A"].shape[0]
+    TR, TS = _projections(b, settings.rank_rtol, sparse)
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    LR, LS, Cp = elimination_lmis(b, dt, R, S, gamma, TR, TS, cp.bmat, np.eye)
+    return R, S, LR, LS, Cp, TR, TS
+
+
+def _evaluated(b, dt, R, S, gamma, TR, TS):
+    """The solved R, S (symmetrized) and the smallest eigenvalues of ``-LR``, ``-LS`` and
+    of the coupling there, in floating point."""
+    Rv, Sv = _sym(R.value), _sym(S.value)
     LRv, LSv, Cv = elimination_lmis(b, dt, Rv, Sv, gamma, TR, TS, np.block, np.eye)
-    return Rv, Sv, dict(center_R=min_eig(-LRv), center_S=min_eig(-LSv), center_coupling=min_eig(Cv)), info
+    return Rv, Sv, (min_eig(-LRv), min_eig(-LSv), min_eig(Cv))

@@ -130,19 +130,22 @@ def _best(cands):
     return best, bool(ok)
 
 
-def _polish(prep, cands, best, certified, modal, settings, stats, notes):
+def _polish(prep, cands, best, certified, modal, settings, stats, notes, memo):
     """The Riccati-boundary polish (regular plants): ``(gamma, lower_riccati)`` or None.
 
     On the user's blocks (the regularity margins are relative to the data as given),
     then in the modal basis if the given realization defeats the test; taken only when
-    not above the best ``optimal`` SDP value (POLISH_ABOVE_RTOL).
+    not above the best ``optimal`` SDP value (POLISH_ABOVE_RTOL). ``memo`` keeps the
+    tests already run (a second call, after more candidates, repeats none of them).
     """
     bases = [prep.b0] + ([modal.apply(prep.b0)] if modal is not None else [])
     starts = sorted({min(c["gamma"] for c in cands), best["gamma"]})
-    for bb, start in [(bb, g) for bb in bases for g in starts]:
-        pol = polish_gamma(bb, prep.dt, start, settings)
-        stats["solves"].append(dict(phase="polish", status=pol.status, tests=pol.tests, start=start,
-                                    gamma=pol.gamma, reason=pol.reason))
+    for key, bb, start in [(i, bb, g) for i, bb in enumerate(bases) for g in starts]:
+        if (key, start) not in memo:
+            memo[key, start] = pol = polish_gamma(bb, prep.dt, start, settings)
+            stats["solves"].append(dict(phase="polish", status=pol.status, tests=pol.tests, start=start,
+                                        gamma=pol.gamma, reason=pol.reason))
+        pol = memo[key, start]
         if pol.status != "converged":
             continue
         if certified and pol.gamma > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL):
@@ -152,16 +155,22 @@ def _polish(prep, cands, best, certified, modal, settings, stats, notes):
             notes.append(f"the elimination SDP's best value {best['gamma']:.10g} is {gap:.2e} "
                          f"(relative) from the Riccati-boundary polish {pol.gamma:.10g}, which is reported")
         return pol.gamma, pol.lower
-    return _riccati_polish(prep, best, certified, settings, stats)
+    if "riccati" not in memo:
+        memo["riccati"] = _riccati_gamma(prep, settings, stats)
+    g = memo["riccati"]
+    if g is None or (certified and g > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL)):
+        return None
+    return g, None
 
 
-def _riccati_polish(prep, best, certified, settings, stats):
-    """The Riccati method's own gamma-iteration, when the polish's single tests fail.
+def _riccati_gamma(prep, settings, stats):
+    """The Riccati method's own gamma_opt (None if it refuses the plant), for the polish
+    when its single tests fail.
 
     Its failed tests are re-examined before "infeasible" (:mod:`lmihinf.riccati`); the
-    polish's are not (measured: sampled stress plants with a pole at -1e-5, where the
-    polish stops at its first test and the SDP value is 12 % above the optimum,
-    benchmarks/results/trust.json). Taken under the same rule as the polish.
+    polish's are not (measured in a trust.py run of this session, before this fallback:
+    on sampled stress plants with a pole at -1e-5 the polish stopped at its first test and
+    gamma_opt was the SDP value, 12 % above the optimum).
     """
     from .. import riccati  # independent of this package
     from .._errors import LmihinfError
@@ -174,9 +183,7 @@ def _riccati_polish(prep, best, certified, settings, stats):
         stats["solves"].append(dict(phase="polish", source="riccati_method", status=type(exc).__name__))
         return None
     stats["solves"].append(dict(phase="polish", source="riccati_method", status="converged", gamma=g))
-    if certified and g > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL):
-        return None
-    return g, None
+    return g
 
 
 def _more_candidates(prep, cands, settings, stats):
@@ -217,17 +224,17 @@ def gamma_optimal(prep, settings, stats):
     gamma_opt (measured: on random plants of 24 states the scaled solve costs as much as
     the plain one, benchmarks/results/lmi_vs_plain.json).
     """
-    notes, modal, pol = [], None, None
+    notes, modal, pol, memo = [], None, None, {}
     plain = _candidate("plain", prep.b0, None, prep.dt, settings, stats, True)
     cands = [plain] if plain else []
     if plain and prep.regular:
         best, certified = _best(cands)
-        pol = _polish(prep, cands, best, certified, None, settings, stats, notes)
+        pol = _polish(prep, cands, best, certified, None, settings, stats, notes, memo)
     if pol is None and not _gap_closed(plain):
         modal = _more_candidates(prep, cands, settings, stats)
         if cands and prep.regular:
             best, certified = _best(cands)
-            pol = _polish(prep, cands, best, certified, modal, settings, stats, notes)
+            pol = _polish(prep, cands, best, certified, modal, settings, stats, notes, memo)
     if not cands:
         return None
     best, certified = _best(cands)
