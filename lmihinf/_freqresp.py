@@ -42,6 +42,8 @@ _MAX_REFINE = 6
 # a plain solve is kept when its estimated relative error is below this (far below
 # hinfnorm's rtol; the twice-precision path is ~10x the cost)
 _PLAIN_RTOL = 1e-13
+# consecutive inaccurate plain solves after which only the refined one is tried
+_PLAIN_TRIES = 3
 
 
 def _two_sum(a, b):
@@ -124,7 +126,7 @@ class Response:
         self.n = n
         self._modal = None
         self._schur = None
-        self._needs_refinement = False
+        self._plain_failures = 0
         self._Asplit, self._Csplit = _split(A), _split(C)
         if n == 0:
             self.poles = np.zeros(0, complex)
@@ -208,13 +210,16 @@ class Response:
         if np.isinf(p) or self.n == 0:
             return self.D.astype(complex)
         C, D = self.C, self.D
-        if not self._needs_refinement:
+        # A plain solve costs a tenth of the refined one. Its accuracy varies with the
+        # point: on the sb10fd closed loop it fails only at DC (C x cancels against D),
+        # so one failure must not condemn the other frequencies; after several in a row
+        # (a badly conditioned realization) the refined solve is used directly.
+        if self._plain_failures < _PLAIN_TRIES:
             G = self._plain(p)
             if G is not None:
+                self._plain_failures = 0
                 return G
-            # the data's conditioning varies little between nearby frequencies: once a
-            # plain solve was too inaccurate, go straight to the refined one
-            self._needs_refinement = True
+            self._plain_failures += 1
         x_hi, x_lo = self._solve(p)
         k = D.shape[1]
         X = np.hstack([x_hi.real, x_hi.imag])

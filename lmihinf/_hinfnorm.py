@@ -216,7 +216,25 @@ def _parabola_gain(pts):
     return -slope * slope / (4 * curv), x1 - slope / (2 * curv)
 
 
-def _polish(f, w0, wl, wr, f0):
+def _flat(pts, a, b, floor):
+    """True when the values sampled in ``[a, b]`` (at least four) agree to round-off.
+
+    ``floor`` is the absolute round-off level of the values (a closed loop that is zero
+    to the data's precision has values that are pure noise below it).
+
+    Near an H-infinity optimum the closed loop is nearly all-pass: sigma_max is constant
+    to the last digits over a wide band, where the parabola's curvature is noise and the
+    golden section would otherwise run to its bracket limit (160 exact evaluations on
+    python-control's hinfsyn test plant, for no gain).
+    """
+    vals = [v for w, v in pts.items() if a <= w <= b]
+    if len(vals) < 4:
+        return False
+    hi = max(vals)
+    return hi - min(vals) <= 8 * np.finfo(float).eps * hi + floor
+
+
+def _polish(f, w0, wl, wr, f0, floor=0.0):
     """Local maximum of ``f`` on ``[wl, wr]`` by golden-section search with parabolic
     trial points; never returns a value below ``f0`` (attained at ``w0``).
 
@@ -236,7 +254,7 @@ def _polish(f, w0, wl, wr, f0):
     pts[c], pts[d] = fc, fd
     xatol = 1e-11 * max(abs(wl), abs(wr), 1e-300)
     for _ in range(80):
-        if b - a <= xatol:
+        if b - a <= xatol or _flat(pts, a, b, floor):
             break
         gain, vertex = _parabola_gain(pts)
         if gain <= 1e-14 * max(pts.values()):
@@ -294,6 +312,12 @@ class _Search:
 
     def __init__(self, resp, dt):
         self.resp, self.dt = resp, dt
+        # round-off level of the exact values (twice the working precision) on the
+        # data's scale: below it a value is indistinguishable from zero
+        A, B, C, D = resp.A, resp.B, resp.C, resp.D
+        na = np.linalg.norm(A, 1) if A.size else 0.0
+        bc = np.linalg.norm(B, 1) * np.linalg.norm(C, 1) / na if na > 0 else 0.0
+        self.floor = 64 * _EPS ** 2 * (bc + (np.linalg.norm(D, 1) if D.size else 0.0))
 
     def exact(self, w):
         return self.resp.exact(_points([w], self.dt)[0])
@@ -314,7 +338,7 @@ class _Search:
         return np.array([self.exact(x) for x in w[idx]]), idx
 
     def local_max(self, w0, f0, wl, wr):
-        return _polish(self.exact, w0, wl, wr, f0)
+        return _polish(self.exact, w0, wl, wr, f0, self.floor)
 
 
 def _level_set(S, g_lb, w_pk, H, r, dt):

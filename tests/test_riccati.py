@@ -181,6 +181,19 @@ def test_gamma_iteration_converges_to_rtol():
     assert all(any(c in e[2] for c in conditions) for e in failed)
 
 
+def test_search_closes_the_bracket_next_to_an_accurate_estimate():
+    # A random 4-state plant whose optimum is on rho(X Y) = gamma^2: the regula falsi on
+    # the bracket's ends landed within 1e-7 of the zero and then crept (40 evaluations,
+    # bisection forced every third step); the secant through the feasible points and the
+    # step across the estimate close it in about half.
+    P = ex.random_plant(4, 4, 2, 4, 2, rng=20240607, regular=True)
+    st = synthesize(P).stats
+    assert st["gamma_upper"] - st["gamma_lower"] <= S.riccati_gamma_rtol * st["gamma_upper"]
+    assert st["gamma_iterations"] <= 20
+    # the bracket is the feasibility test's: the last infeasible gamma is the lower end
+    assert max(g for g, ok, _ in st["evaluations"] if not ok) == st["gamma_lower"]
+
+
 def test_max_iter_raises_solver_error():
     with pytest.raises(SolverError, match="riccati_max_iter = 5") as info:
         synthesize(ex.sb10fd_example(), settings=S.replace(riccati_max_iter=5))

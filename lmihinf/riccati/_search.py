@@ -9,13 +9,16 @@ bound) and ``hi`` (feasible), and the bracket is shrunk until
 The next gamma is a regula falsi step (Illinois variant, Dowell and Jarratt 1971,
 doi:10.1007/BF01934364) on ``f(gamma) = rho(X_inf Y_inf) / gamma^2 - 1`` when both ends of
 the bracket have X_inf, Y_inf >= 0 (so f is known: negative at ``hi``, >= 0 at ``lo``);
-when ``lo`` failed by another condition, an extrapolation of a scalar that vanishes at
-that condition's boundary (see :func:`_boundary_step`); otherwise, or when two steps did
+when ``lo`` failed by another condition, an extrapolation from the feasible side of a
+scalar that vanishes at a condition's boundary (see :func:`_boundary_root`); the test
+then goes just across the estimate (:func:`_place`), so that an accurate estimate closes
+the bracket; otherwise, or when two steps did
 not halve the bracket, a bisection step (geometric, ``sqrt(lo hi)``, which halves the
 *relative* width). The bracket itself is only ever updated by the feasibility test, so
-the answer does not depend on the interpolation; measured on 40 random plants the search
-takes 13-47 evaluations (median 17) for a relative bracket of 1e-10, against 36-45 for
-plain bisection.
+the answer does not depend on the interpolation; measured on 40 random plants (2-12
+states) the search takes 11-38 evaluations (median 15.5) for a relative bracket of
+1e-10, against 11-56 (median 17) with the regula falsi on the bracket's ends alone and
+36-45 for plain bisection.
 
 When the lower end is 0 (no Parrott bound), ``hi`` is divided by 10 until infeasible or
 below the absolute tolerance: gamma_opt = 0 is a legitimate answer (python-control's own
@@ -93,12 +96,13 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
         if hi - lo <= tol:
             break
         stalled = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
-        g = None
+        root = None
         if not stalled and f_lo is not None and f_hi is not None:
-            g = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+            root = _coupling_root(lo, hi, f_lo, f_hi, feasible_pts)
         elif not stalled and lo_result is not None:
-            g = _boundary_step(lo_result, feasible_pts, lo, hi, tol)
-        if g is None or not lo < g < hi:
+            root = _boundary_root(lo_result, feasible_pts, lo)
+        g = _place(root, lo, hi, tol)
+        if g is None:
             g = (lo * hi) ** 0.5 if lo > 0 else hi / 10.0
         if not lo < g < hi:      # bracket at floating-point resolution
             break
@@ -118,48 +122,92 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
     return lo, hi_result, evals
 
 
-def _boundary_step(lo_result, feasible_pts, lo, hi, tol):
-    """Next gamma when ``lo`` failed by a condition other than rho(XY) < gamma^2.
+def _place(root, lo, hi, tol):
+    """The gamma to test for an estimate ``root`` of gamma_opt in the bracket ``(lo, hi)``.
 
-    On the feasible side the failing condition has a scalar that vanishes at the boundary
-    gamma_c and is nearly linear in gamma there:
+    An accurate estimate next to one end would move that end by less than the tolerance
+    and leave the bracket open (measured on a random 4-state plant: 40 evaluations, the
+    regula falsi landing within 1e-11 of ``hi`` again and again while ``lo`` stayed put).
+    So the test goes just across the estimate, to the side of the far end: just below it
+    when it is within half a tolerance of ``hi`` (an infeasible answer closes the bracket),
+    just above it when within half a tolerance of ``lo``; otherwise a quarter tolerance
+    above it (a feasible answer then lands ``hi`` within reach of the next step). When
+    ``root`` is at or below ``lo`` (the estimate is from below the boundary), 1 % of the
+    bracket above ``lo``. Returns None when there is no estimate.
+    """
+    if root is None or not root < hi:
+        return None
+    if root <= lo:
+        return lo + max(0.01 * (hi - lo), 0.5 * tol)
+    if hi - root <= 0.5 * tol:
+        return max(hi - 0.9 * tol, 0.5 * (lo + hi))
+    if root - lo <= 0.5 * tol:
+        return min(lo + 0.9 * tol, 0.5 * (lo + hi))
+    return root + 0.25 * tol
 
-    - Hamiltonian eigenvalues meeting on the imaginary axis: their real parts go like
-      sqrt(gamma - gamma_c), so psi = (min |Re lambda| / |lambda|)^2 of that Hamiltonian;
-    - X_inf (Y_inf) escaping to infinity (U11 singular, then indefinite): X ~ 1/(gamma -
-      gamma_c), so psi = rcond(U11) of that Hamiltonian.
 
-    The zero of psi, extrapolated from the two smallest feasible gammas, estimates gamma_c.
-    The step goes just above the estimate (so that ``hi`` lands within the tolerance), or,
-    once ``hi`` is that close, just below ``hi`` (so that ``lo`` does); when ``lo`` is
-    already above the estimate, to 1 % of the bracket above ``lo``. Returns None when no
-    estimate applies.
+def _coupling_root(lo, hi, f_lo, f_hi, feasible_pts):
+    """Estimate of the zero of ``f`` when both ends of the bracket have it.
+
+    The secant through the two smallest feasible gammas when it falls in the bracket
+    (superlinear once both are near the zero: f is smooth there, its values accurate),
+    else the regula falsi on the bracket's ends (linear: on a random 4-state plant it
+    landed within 1e-7 of the zero and then crept, the far end pinning the line).
+    """
+    root = _secant_root([(g, _f(r)) for g, r in feasible_pts])
+    if root is not None and lo < root < hi:
+        return root
+    return hi - f_hi * (hi - lo) / (f_hi - f_lo)
+
+
+def _secant_root(pts):
+    """Zero of the line through the two smallest-gamma points ``(gamma, value)``, or None."""
+    pts = sorted((g, v) for g, v in pts if v is not None)[:2]
+    if len(pts) < 2:
+        return None
+    (g1, v1), (g2, v2) = pts
+    if not v2 != v1:
+        return None
+    return g1 - v1 * (g2 - g1) / (v2 - v1)
+
+
+def _boundary_root(lo_result, feasible_pts, lo):
+    """Estimate of gamma_opt when ``lo`` failed by a condition other than rho(XY) < gamma^2.
+
+    gamma_opt is the largest gamma at which one of the conditions fails. Two of them are
+    estimated from the two smallest feasible gammas, where they are smooth:
+
+    - the condition ``lo`` failed, through a scalar that vanishes at its boundary and is
+      nearly linear in gamma there: Hamiltonian eigenvalues meeting on the imaginary axis
+      (their real parts go like sqrt(gamma - gamma_c): psi = (min |Re lambda| /
+      |lambda|)^2 of that Hamiltonian); X_inf (Y_inf) escaping to infinity (U11 singular,
+      then indefinite; X ~ 1/(gamma - gamma_c): psi = rcond(U11));
+    - the coupling condition, through ``rho(X Y)/gamma^2 - 1`` (the sb10fd example fails
+      on a Hamiltonian below gamma_opt but has its optimum on this one).
+
+    The coupling estimate counts only inside the bracket (rho(XY) is far from linear
+    where the optimum is on another condition: sb10fd's extrapolates to a negative
+    gamma); the failing condition's may be at or below ``lo`` (:func:`_place` then
+    probes just above ``lo``). Returns the larger estimate, or None when neither applies.
     """
     why = lo_result.reason
     key = "H" if "X_inf" in why else "J" if "Y_inf" in why else None
-    if key is None:
-        return None
-    if "imaginary axis" in why:
+    field = power = None
+    if key is not None and "imaginary axis" in why:
         field, power = "min_abs_re_rel", 2
-    elif "positive semidefinite" in why or "U11 singular" in why:
+    elif key is not None and ("positive semidefinite" in why or "U11 singular" in why):
         field, power = "rcond_U11", 1
-    else:
-        return None
-    pts = sorted((g, (r.margins or {}).get(key, {}).get(field)) for g, r in feasible_pts)[:2]
-    if len(pts) < 2 or pts[0][1] is None or pts[1][1] is None:
-        return None
-    (g1, m1), (g2, m2) = pts
-    p1, p2 = m1 ** power, m2 ** power
-    if not p2 > p1:
-        return None
-    root = g1 - p1 * (g2 - g1) / (p2 - p1)
-    if root <= lo:
-        # lo (just tested) lies above the estimate: the boundary is just above lo; a probe
-        # close to lo brings a feasible point near the boundary, and a sharper estimate
-        return lo + max(0.01 * (hi - lo), 0.5 * tol)
-    if hi - root <= 0.5 * tol:
-        return hi - 0.9 * tol
-    return root + 0.25 * tol
+    g_min = min(g for g, _ in feasible_pts)
+    roots = []
+    coupling = _secant_root([(g, _f(r)) for g, r in feasible_pts])
+    if coupling is not None and lo < coupling < g_min:
+        roots.append(coupling)
+    if field is not None:
+        psi = [(g, (r.margins or {}).get(key, {}).get(field)) for g, r in feasible_pts]
+        pts = sorted((g, v ** power) for g, v in psi if v is not None)[:2]
+        if len(pts) == 2 and pts[1][1] > pts[0][1]:   # psi grows away from the boundary
+            roots.append(_secant_root(pts))
+    return max(roots) if roots else None
 
 
 def _f(r):
