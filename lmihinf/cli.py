@@ -232,6 +232,8 @@ def _check_manipulator_args(args):
 
 def _loop_lines(report, modes):
     """Summary lines for the robot loops the report found unstable, and the sampled loop's state."""
+    from .study.report import remedy
+
     lines = []
     designs = (("default_design", "default design"), ("paper_weights_design", "paper's unit-weight design"),
                ("sampled_design", f"sampled design (Ts = {(report.get('sampled_design') or {}).get('sample_time')} s)"))
@@ -246,8 +248,10 @@ def _loop_lines(report, modes):
                 continue
             measure = (f"spectral radius {t['spectral_radius']:.6g}" if "spectral_radius" in t
                        else f"spectral abscissa {t['spectral_abscissa']:.6g}")
-            if not t["stable"]:
-                lines.append(f"WARNING: the {label}'s loop with {robot} is UNSTABLE ({measure})")
+            warned = loop_key == "robot_loop_simulation_model" and d.get("spillover")  # by the summary
+            if not t["stable"] and not warned:
+                lines.append(f"WARNING: the {label}'s loop with {robot} is UNSTABLE ({measure}): "
+                             + remedy(key == "sampled_design"))
             elif key == "sampled_design":
                 lines.append(f"the {label}'s loop with {robot} is stable ({measure})")
     return lines

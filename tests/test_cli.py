@@ -309,6 +309,21 @@ def test_complex_plant_with_zero_imaginary_part_is_designed(tmp_path):
     np.testing.assert_allclose(norm, lmihinf.hinfsyn(P, method="riccati").gamma, rtol=1e-8, atol=0)
 
 
+def test_default_designs_print_no_warning(tmp_path):
+    """The main job's designs on built-in defaults (issue 17): no warning on either stream;
+    the unit-weight controller that destabilized the 4-mode robot is backed off, and the
+    summary says so."""
+    proc = cli("manipulator", "--no-sim", "--out", tmp_path / "o")
+    assert proc.returncode == 0, proc.stderr
+    assert "WARNING" not in proc.stdout and "Warning" not in proc.stderr, proc.stdout + proc.stderr
+    rep = json.loads((tmp_path / "o" / "report.json").read_text())
+    for key in ("default_design", "paper_weights_design"):
+        assert rep[key]["robot_loop_simulation_model"]["stable"], key
+    sp = rep["paper_weights_design"]["spillover"]
+    assert sp["backoff"] is not None and not sp["tried"][0]["stable"]
+    assert "paper's unit-weight design: controller built 2% above gamma_opt" in proc.stdout
+
+
 # --- --out: probed before any work; a failed run leaves nothing behind ---
 
 @pytest.mark.parametrize("command", [["manipulator", "--no-sim"], ["synth", "PLANT"]])
@@ -417,9 +432,14 @@ def test_loop_lines_flag_unstable_loops():
     rep = dict(default_design=dict(robot_loop_design_model=stable_s, robot_loop_simulation_model=unstable_s),
                sampled_design=dict(sample_time=0.5, robot_loop_simulation_model=unstable_z))
     assert _loop_lines(rep, 4) == [
-        "WARNING: the default design's loop with the 4-mode simulated robot is UNSTABLE (spectral abscissa 0.3)",
+        "WARNING: the default design's loop with the 4-mode simulated robot is UNSTABLE (spectral abscissa 0.3): "
+        "lower the performance weights (--weights), bound the closed-loop poles (--min-damping, --max-pole-speed)",
         "WARNING: the sampled design (Ts = 0.5 s)'s loop with the 4-mode simulated robot is UNSTABLE "
-        "(spectral radius 1.2)"]
+        "(spectral radius 1.2): lower the performance weights (--weights), bound the closed-loop poles "
+        "(--min-damping, --max-pole-speed) or shorten --sample-time"]
+    # a loop the spillover backoff could not stabilize is reported once, by the summary
+    rep["default_design"]["spillover"] = dict(backoff=None, tried=[])
+    assert _loop_lines(rep, 4)[0].startswith("WARNING: the sampled design")
     rep = dict(default_design=dict(robot_loop_design_model=stable_s),
                sampled_design=dict(sample_time=0.5, robot_loop_simulation_model=stable_z))
     assert _loop_lines(rep, 3) == ["the sampled design (Ts = 0.5 s)'s loop with the 3-mode simulated robot is "
@@ -433,10 +453,20 @@ def test_sampled_design_unstable_with_the_simulated_robot_is_in_the_summary(tmp_
                "--out", tmp_path / "o")
     assert proc.returncode == 0, proc.stderr
     rep = json.loads((tmp_path / "o" / "report.json").read_text())
-    loop = rep["sampled_design"]["robot_loop_simulation_model"]
+    d = rep["sampled_design"]
+    loop = d["robot_loop_simulation_model"]
     assert loop["stable"] is False
-    assert ("WARNING: the sampled design (Ts = 0.5 s)'s loop with the 4-mode simulated robot is UNSTABLE "
-            f"(spectral radius {loop['spectral_radius']:.6g})") in proc.stdout
+    # the backoffs for the unmodeled modes were tried and did not help (the sampling is
+    # what destabilizes it): one warning, with what to change
+    sp = d["spillover"]
+    assert sp["backoff"] is None and [t["stable"] for t in sp["tried"]] == [False] * 4
+    assert sp["tried"][0]["measure"] == pytest.approx(loop["spectral_radius"], rel=1e-12)
+    lines = [x for x in proc.stdout.splitlines() if "WARNING" in x]
+    assert lines == [f"WARNING: sampled design: every controller tried, up to 50% above gamma_opt, destabilizes "
+                     f"the 4-mode robot (the returned one, {sp['tried'][0]['backoff']:.2%} above: spectral radius "
+                     f"{loop['spectral_radius']:.4g}): lower the performance "
+                     "weights (--weights), bound the closed-loop poles (--min-damping, --max-pole-speed) or "
+                     "shorten --sample-time"]
 
 
 # --- help and version ---

@@ -292,3 +292,29 @@ def test_min_damping_design_is_certified_on_the_design_model(tmp_path):
     np.testing.assert_allclose(zeta.min(), d["loops"]["damped"]["robot_design_model"]["min_damping"], rtol=1e-9)
     assert "### Damped design" in (tmp_path / "report.md").read_text()
     assert r["simulated_design"] == "damped"
+
+
+def test_spillover_backoff_stabilizes_the_unit_weight_design():
+    """The paper's unit weights: the controller 0.1 % above gamma_opt (the Riccati method's
+    backoff) destabilizes the robot with 4 modes; the job's design rebuilds it 2 % above."""
+    from lmihinf.study.design import manipulator_model
+
+    rd, rs = manipulator_model(2), manipulator_model(4)
+    d = design(PAPER_WEIGHTS, method="riccati", robot=rd, crosscheck=False, robot_check=rs)
+    sp = d.spillover
+    assert sp is not None and sp["robot_modes"] == 4
+    assert [t["stable"] for t in sp["tried"]] == [False, True] and sp["backoff"] == 0.02
+    # the premise, checked here: the optimal design's loop with the 4-mode robot is unstable
+    first = lmihinf.hinfsyn(d.plant, method="riccati")
+    assert np.linalg.eigvals(robot_loop_matrix(rs, first.K)).real.max() > 0
+    # the returned controller: stable with both robots, verified on the design plant
+    for robot in (rd, rs):
+        assert np.linalg.eigvals(robot_loop_matrix(robot, d.result.K)).real.max() < 0
+    assert d.result.verification.passed
+    np.testing.assert_allclose(d.result.gamma_design, 1.02 * first.gamma_opt, rtol=1e-9)
+    assert d.to_dict()["spillover"] == sp
+    # a controller that stabilizes the 4-mode robot is left as it is
+    d2 = design(DEFAULT_WEIGHTS, method="riccati", robot=rd, crosscheck=False, robot_check=rs)
+    assert d2.spillover is None
+    np.testing.assert_allclose(d2.result.gamma_design, (1 + lmihinf.DEFAULT_SETTINGS.riccati_backoff)
+                               * d2.result.gamma_opt, rtol=1e-12)

@@ -29,7 +29,8 @@ import numpy as np
 from .._errors import DimensionError, LmihinfError
 
 __all__ = ["design", "Design", "robot_loop_matrix", "poles_table", "discrete_poles_table", "result_summary",
-           "check_weights", "manipulator_model", "DEFAULT_WEIGHTS", "PAPER_WEIGHTS", "THETA_STAR", "WEIGHT_GROUPS"]
+           "check_weights", "manipulator_model", "robot_loop_table", "spillover_backoff", "SPILLOVER_BACKOFFS",
+           "DEFAULT_WEIGHTS", "PAPER_WEIGHTS", "THETA_STAR", "WEIGHT_GROUPS"]
 
 #: Linearization point of the paper (the references at t = 0).
 THETA_STAR = (0.0, 0.0, 0.3)
@@ -158,6 +159,67 @@ def robot_loop_matrix(robot, K, theta0=THETA_STAR):
     return np.block([[A_L - B_L @ Dk @ C_L, B_L @ Ck], [-Bk @ C_L, Ak]])
 
 
+#: Design backoffs (relative to gamma_opt) tried in turn when the controller at the
+#: method's own backoff destabilizes the robot with all its modes. A near-optimal
+#: controller has high gain at the flexible modes the design model leaves out; on the
+#: paper's unit weights the controllers at 0.1 % (Riccati) and 0.5 % (LMI) above
+#: gamma_opt give loops with the 4-mode robot that are unstable, those at 2 % stable.
+SPILLOVER_BACKOFFS = (0.02, 0.1, 0.5)
+
+
+def robot_loop_table(robot, K, theta0=THETA_STAR):
+    """Pole table (:func:`poles_table`, discrete: :func:`discrete_poles_table`) of the
+    loop of K with the linearized ``robot`` (:func:`robot_loop_matrix`)."""
+    A = robot_loop_matrix(robot, K, theta0)
+    dt = K.dt if K.dt not in (None, True) else 0.0
+    return discrete_poles_table(A, dt) if dt else poles_table(A)
+
+
+def _loop_measure(t):
+    return t["spectral_radius"] if "spectral_radius" in t else t["spectral_abscissa"]
+
+
+def spillover_backoff(P, res, robot, theta0=THETA_STAR, backoffs=SPILLOVER_BACKOFFS):
+    """The controller of ``res``'s method at the smallest backoff whose loop with ``robot``
+    (all its modes) is stable.
+
+    Parameters
+    ----------
+    P : GeneralizedPlant
+        The design plant of ``res``.
+    res : HinfResult
+        The optimal design (at the method's own backoff).
+    robot : MacroMicroManipulator
+        The robot the controller must stabilize (more modes than the design model).
+    backoffs : sequence of float
+        Relative backoffs above ``res.gamma_opt`` tried in turn.
+
+    Returns
+    -------
+    (HinfResult, dict or None)
+        ``res`` itself and None when its loop is stable; otherwise the first redesign
+        whose loop is stable (or ``res`` when none is) and a record: ``tried`` (backoff,
+        gamma_design, stable, measure: spectral abscissa or radius, for each controller
+        tried, ``res``'s first), ``backoff`` (the one used, None when none stabilized).
+    """
+    import lmihinf
+
+    t = robot_loop_table(robot, res.K, theta0)
+    if t["stable"]:
+        return res, None
+    g_opt = float(res.gamma_opt)
+    tried = [dict(backoff=float(res.gamma_design) / g_opt - 1.0, gamma_design=float(res.gamma_design),
+                  stable=False, measure=_loop_measure(t))]
+    for b in backoffs:
+        r = lmihinf.hinfsyn(P, method=res.method, gamma=(1.0 + b) * g_opt)
+        t = robot_loop_table(robot, r.K, theta0)
+        tried.append(dict(backoff=float(b), gamma_design=float(r.gamma_design), stable=bool(t["stable"]),
+                          measure=_loop_measure(t)))
+        if t["stable"]:
+            return r, dict(tried=tried, backoff=float(b), robot_modes=int(robot.n_modes))
+    return res, dict(tried=tried, backoff=None, robot_modes=int(robot.n_modes))
+
+
 def result_summary(res):
     """The JSON-able summary of one HinfResult (method, gammas, order, verification, times)."""
     st = dict(res.stats) if res.stats else {}
@@ -190,7 +252,10 @@ class Design:
     sample_time : float or None
     theta0 : tuple
     times : dict
-        Seconds: ``plant``, ``synthesis_<method>``.
+        Seconds: ``plant``, ``synthesis_<method>``, ``spillover``.
+    spillover : dict or None
+        The record of :func:`spillover_backoff` when the controller at the method's own
+        backoff destabilized ``robot_check`` (None otherwise).
 
     Notes
     -----
@@ -207,6 +272,7 @@ class Design:
     sample_time: float | None
     theta0: tuple
     times: dict = field(default_factory=dict)
+    spillover: dict | None = None
 
     @property
     def gamma_lmi(self):
@@ -239,7 +305,8 @@ class Design:
                     theta0=list(self.theta0), plant=dict(nx=P.nx, nw=P.nw, nu=P.nu, nz=P.nz, ny=P.ny, dt=P.dt),
                     designs={m: result_summary(r) for m, r in self.results.items()}, errors=self.errors,
                     times=dict(self.times), gamma_lmi=self.gamma_lmi, gamma_riccati=self.gamma_riccati,
-                    gamma_achieved=float(self.result.gamma), gap=self.gap, closed_loop=self.closed_loop_table())
+                    gamma_achieved=float(self.result.gamma), gap=self.gap, closed_loop=self.closed_loop_table(),
+                    spillover=self.spillover)
 
     def __getitem__(self, key):
         if key == "report":
@@ -249,7 +316,8 @@ class Design:
         raise KeyError(key)
 
 
-def design(weights=None, *, method="lmi", sample_time=None, crosscheck=True, robot=None, theta0=THETA_STAR):
+def design(weights=None, *, method="lmi", sample_time=None, crosscheck=True, robot=None, theta0=THETA_STAR,
+           robot_check=None):
     """Design (and cross-check) one controller for the paper's plant.
 
     Parameters
@@ -268,6 +336,10 @@ def design(weights=None, *, method="lmi", sample_time=None, crosscheck=True, rob
         Design model (default: 2 modes, cached).
     theta0 : (3,) tuple
         Linearization point.
+    robot_check : MacroMicroManipulator, optional
+        A robot with more modes (the simulation model): when the controller's loop with
+        it is unstable, the controller is rebuilt at the backoffs of
+        :data:`SPILLOVER_BACKOFFS` (:func:`spillover_backoff`; ``Design.spillover``).
 
     Returns
     -------
@@ -306,5 +378,11 @@ def design(weights=None, *, method="lmi", sample_time=None, crosscheck=True, rob
         t1 = time.perf_counter()
         results = {method: lmihinf.hinfsyn(P, method=method)}
         times[f"synthesis_{method}"] = time.perf_counter() - t1
+    spill = None
+    if robot_check is not None:
+        t1 = time.perf_counter()
+        res, spill = spillover_backoff(P, results[method], robot_check, theta0)
+        results = dict(results, **{method: res})
+        times["spillover"] = time.perf_counter() - t1
     return Design(plant=P, result=results[method], results=results, crosscheck=report, weights=w, method=method,
-                  sample_time=sample_time, theta0=tuple(theta0), times=times)
+                  sample_time=sample_time, theta0=tuple(theta0), times=times, spillover=spill)

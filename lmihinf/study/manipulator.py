@@ -24,8 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from .._errors import DimensionError
-from .design import (PAPER_WEIGHTS, THETA_STAR, check_weights, design, discrete_poles_table, manipulator_model,
-                     poles_table, robot_loop_matrix)
+from .design import PAPER_WEIGHTS, THETA_STAR, check_weights, design, manipulator_model, robot_loop_table
 from .report import render_markdown, sim_metrics, summary, write_json
 
 __all__ = ["run_manipulator", "sampling_study", "simulate_job", "SIM_RTOL", "SIM_ATOL"]
@@ -143,14 +142,10 @@ def _design_reports(job):
     out = {}
     for key, d in job.designs.items():
         rep = d.to_dict()
-        if key == "sampled":
-            if job.robot_s is not None:
-                rep["robot_loop_simulation_model"] = discrete_poles_table(
-                    robot_loop_matrix(job.robot_s, d.result.K), job.sample_time)
-        else:
-            rep["robot_loop_design_model"] = poles_table(robot_loop_matrix(job.robot_d, d.result.K))
-            if job.robot_s is not None:
-                rep["robot_loop_simulation_model"] = poles_table(robot_loop_matrix(job.robot_s, d.result.K))
+        if key != "sampled":
+            rep["robot_loop_design_model"] = robot_loop_table(job.robot_d, d.result.K)
+        if job.robot_s is not None:
+            rep["robot_loop_simulation_model"] = robot_loop_table(job.robot_s, d.result.K)
         out[key] = rep
     return out
 
@@ -274,20 +269,25 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
         # derives the simulation model (into the model cache) if it is not there yet
         job.warmup = Warmup(sim_modes)
     job.robot_d = pipe.run("derivation_design_model", "deriving the 2-mode design model", lambda: manipulator_model(2))
+    if simulate or sim_modes != 2:
+        # before the designs: each controller is checked against the robot with all the
+        # simulated modes (and backed off when it destabilizes it, design.spillover_backoff)
+        job.robot_s = pipe.run("derivation_simulation_model", f"deriving the {sim_modes}-mode simulation model",
+                               lambda: manipulator_model(sim_modes))
+    check = job.robot_s if sim_modes != 2 else None
     job.designs["default"] = pipe.run(
         "design_default", f"designing with the default weights ({both})",
-        lambda: design(job.weights, method=method, robot=job.robot_d, crosscheck=crosscheck), gamma_msg)
+        lambda: design(job.weights, method=method, robot=job.robot_d, crosscheck=crosscheck, robot_check=check),
+        gamma_msg)
     job.designs["paper_weights"] = pipe.run(
         "design_paper_weights", f"designing with the paper's unit weights ({both})",
-        lambda: design(PAPER_WEIGHTS, method=method, robot=job.robot_d, crosscheck=crosscheck), gamma_msg)
+        lambda: design(PAPER_WEIGHTS, method=method, robot=job.robot_d, crosscheck=crosscheck, robot_check=check),
+        gamma_msg)
     if sample_time is not None:
         job.designs["sampled"] = pipe.run(
             "design_sampled", f"designing the sampled controller (Ts = {sample_time:g} s)",
             lambda: design(job.simulated.weights, method=method, robot=job.robot_d, sample_time=sample_time,
-                           crosscheck=crosscheck), gamma_msg)
-    if simulate or sim_modes != 2:
-        job.robot_s = pipe.run("derivation_simulation_model", f"deriving the {sim_modes}-mode simulation model",
-                               lambda: manipulator_model(sim_modes))
+                           crosscheck=crosscheck, robot_check=check), gamma_msg)
     if job.region_requested:
         job.damped = pipe.run("design_damped", "designing with the pole region (LMI, H-infinity channel)",
                               lambda: _damped(job), _damped_message)
@@ -413,8 +413,7 @@ def sampling_study(sample_times=(0.005, 0.01, 0.02, 0.05), *, weights=None, meth
     for Ts in (None,) + tuple(sample_times):
         d = design(w, method=method, sample_time=Ts, crosscheck=crosscheck)
         K = d["result"].K
-        A = robot_loop_matrix(robot_s, K)
-        stable = bool(np.all(np.abs(np.linalg.eigvals(A)) < 1)) if Ts else bool(np.all(np.linalg.eigvals(A).real < 0))
+        stable = bool(robot_loop_table(robot_s, K)["stable"])
         row = dict(sample_time=0.0 if Ts is None else float(Ts), gamma_lmi=d.gamma_lmi,
                    gamma_riccati=d.gamma_riccati, gap=d.gap,
                    gamma_achieved=float(d.result.gamma), robot_loop_stable=stable)

@@ -69,6 +69,7 @@ def summary(r):
              f"achieved (verified) = {_fmt(r['gamma_achieved'], '.8g')}",
              f"paper's unit weights: gamma_lmi = {_fmt(r['paper_weights_design']['gamma_lmi'], '.8g')}, "
              f"gamma_riccati = {_fmt(r['paper_weights_design']['gamma_riccati'], '.8g')}"]
+    lines += spillover_lines(r)
     if "simulation" in r:
         s = r["simulation"]
         lines.append(f"simulation ({s['simulated_time']:g} s, {s['sim_modes']} modes, {r['simulated_design']} design): "
@@ -93,6 +94,36 @@ def summary(r):
     return "\n".join(lines)
 
 
+_DESIGN_LABELS = (("default_design", "default design"), ("paper_weights_design", "paper's unit-weight design"),
+                  ("sampled_design", "sampled design"))
+
+
+def remedy(sampled=False):
+    """What a user can change when a loop with the simulated robot is unstable."""
+    return ("lower the performance weights (--weights), bound the closed-loop poles (--min-damping, "
+            "--max-pole-speed)" + (" or shorten --sample-time" if sampled else ""))
+
+
+def _spillover_text(label, sp):
+    first = sp["tried"][0]
+    sampled = "sampled" in label
+    kind = "spectral radius" if sampled else "spectral abscissa"
+    if sp["backoff"] is not None:
+        return (f"{label}: controller built {sp['backoff']:.0%} above gamma_opt -- the one "
+                f"{first['backoff']:.2%} above destabilized the {sp['robot_modes']}-mode robot "
+                f"({kind} {first['measure']:.4g}; high gain at the modes the design model leaves out)")
+    return (f"WARNING: {label}: every controller tried, up to {sp['tried'][-1]['backoff']:.0%} above gamma_opt, "
+            f"destabilizes the {sp['robot_modes']}-mode robot (the returned one, {first['backoff']:.2%} above: "
+            f"{kind} {first['measure']:.4g}): "
+            + remedy(sampled))
+
+
+def spillover_lines(r):
+    """One line per design whose controller was backed off for the unmodeled modes."""
+    return [_spillover_text(label, r[key]["spillover"]) for key, label in _DESIGN_LABELS
+            if (r.get(key) or {}).get("spillover")]
+
+
 def _design_md(title, d):
     L = [f"### {title}", "",
          "| quantity | value |", "|---|---|",
@@ -107,6 +138,10 @@ def _design_md(title, d):
     cl = d["closed_loop"]
     if "min_damping" in cl:
         L.append(f"| closed loop (design LFT): stable, min damping | {cl['stable']}, {cl['min_damping']:.4g} |")
+    if d.get("spillover"):
+        sp = d["spillover"]
+        L.append("| backoffs tried for the simulated robot (backoff, gamma_design, loop stable) | "
+                 + "; ".join(f"{t['backoff']:.3%}, {t['gamma_design']:.8g}, {t['stable']}" for t in sp["tried"]) + " |")
     L += ["", "Weights: `" + json.dumps(d["weights"]) + "`", ""]
     for key, label in (("robot_loop_design_model", "linearized robot, 2 modes"),
                        ("robot_loop_simulation_model", "linearized robot, simulation modes")):
