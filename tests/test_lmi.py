@@ -261,6 +261,30 @@ def test_sampled_pole_near_integrator_gamma_opt_matches_riccati():
     np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-9)
 
 
+def test_sampled_two_mass_designed_on_the_bilinear_image():
+    # trust.json: the discrete elimination SDP gave gamma_opt 1.3641 on the similar
+    # realization, 25 % above the verified reference 1.0905 (the Riccati method refuses
+    # the plant); the pipeline on the bilinear image gives the same optimum in both
+    import stress_synthesis as ss
+    from test_stress_synthesis import _K as ss_controller
+    from test_stress_synthesis import _plant
+
+    gammas = []
+    for realization in ("augw", "similar"):
+        key = f"twomass/A=1e-06/W1/W2=lead/SKS/dt=0.001/{realization}"
+        pl, P = _plant(next(m for m in ss.members() if m.key == key))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+            res = lmihinf.hinfsyn(P, method="lmi")
+        assert res.stats["bilinear"] == "standard" and res.K.dt == P.dt
+        assert res.verification.passed
+        ref = ss.reference_gamma(pl)   # verified bisection: an achievable level (upper bound)
+        assert res.gamma_opt <= ref.gamma * (1.0 + 1e-8), realization
+        assert res.gamma >= ss.hp_norm(pl, ss_controller(res)) * (1.0 - 1e-8), realization
+        gammas.append(res.gamma_opt)
+    np.testing.assert_allclose(gammas[1], gammas[0], rtol=1e-6)
+
+
 def test_polish_discrete_bilinear_image_matches_riccati():
     from lmihinf.lmi._polish import polish_gamma
 

@@ -16,6 +16,7 @@ from .._result import HinfResult, verify_controller
 from .._settings import DEFAULT_SETTINGS
 from . import _policy, _tuning
 from ._controller import ControllerFailure, design_controller, explicit_controller, riccati_controller
+from ._discrete import via_bilinear_image
 from ._gamma_opt import gamma_optimal
 from ._prepare import prepare
 
@@ -56,6 +57,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     P : GeneralizedPlant
         Continuous (``P.dt == 0``) or discrete (``P.dt > 0``); validated by
         :func:`lmihinf.hinfsyn`. No rank or imaginary-axis-zero assumption is needed.
+        A discrete plant is designed on its bilinear image (Notes 4).
     gamma : float, optional
         None: optimal design, the controller is built at ``(1 + lmi_backoff) gamma_opt``.
         A number: a controller with ``||Tzw||_inf < gamma`` or :class:`InfeasibleError`.
@@ -96,6 +98,11 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
        says which construction was returned), then drops the R/S normalization, then
        backs off by ``_tuning.BACKOFF_FACTORS`` times ``lmi_backoff``.
     3. Every controller is verified by :func:`lmihinf._result.verify_controller`.
+    4. Discrete time: the pipeline runs on the continuous bilinear image of the plant and
+       the controller is mapped back and verified on the discrete plant
+       (:mod:`lmihinf.lmi._discrete`, ``stats["bilinear"]``); the discrete LMIs (Thm. 5.3)
+       are solved only when there is no image (poles at both z = 1 and z = -1) or the
+       image's design failed (a NumericalWarning says so).
 
     References
     ----------
@@ -109,6 +116,22 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     if options:
         raise DimensionError(f"options: method 'lmi' takes no options {sorted(options)} "
                              "(tolerances and limits are Settings fields)")
+    notes = []
+    if P.dt > 0:
+        try:
+            res = via_bilinear_image(P, gamma, settings, _pipeline)
+            if res is not None:
+                return res
+            notes.append("no bilinear image (poles at z = 1 and z = -1): the discrete LMIs were solved")
+        except (SolverError, VerificationError) as exc:
+            notes.append(f"the bilinear image's design failed ({type(exc).__name__}: {exc}); "
+                         "the discrete LMIs were solved")
+    return _pipeline(P, gamma, settings, notes)
+
+
+def _pipeline(P, gamma, settings, notes=None):
+    """The stages for one plant, continuous or discrete (the LMIs of its own time domain)."""
+    notes = list(notes or ())
     stats = _stats.new_stats("lmi")
     with _stats.phase(stats, "prepare"):
         prep = prepare(P, settings)
@@ -119,7 +142,8 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     # the SDP's distance from the polished value is information, not a recovery: in the
     # stats only (the polished value is what is reported, and it is certified)
     stats["gamma_opt_notes"] = list(gopt.notes)
-    notes = [] if gopt.certified else ["gamma_opt is an estimate: no elimination solve ended 'optimal'"]
+    if not gopt.certified:
+        notes.append("gamma_opt is an estimate: no elimination solve ended 'optimal'")
     if gamma is not None and not gamma > gopt.gamma_opt:
         raise InfeasibleError(f"gamma={gamma:.10g} is not above the optimum gamma_opt={gopt.gamma_opt:.10g} "
                               "of the elimination LMIs: no controller achieves ||Tzw||_inf < gamma")
@@ -163,7 +187,7 @@ def _result(P, ctrl, CL, ver, gopt, gamma_design, notes, stats):
     if len([s for s in stats["solves"] if s["phase"] == "controller"]) > 1 or notes:
         stats["recoveries"] = list(notes)
     if notes:
-        warnings.warn("LMI synthesis recovered: " + "; ".join(notes), NumericalWarning, stacklevel=3)
+        warnings.warn("LMI synthesis recovered: " + "; ".join(notes), NumericalWarning, stacklevel=4)
     stats["controller_source"] = ctrl.source
     certificate = dict(R=gopt.R, S=gopt.S, X=ctrl.X, Y=ctrl.Y)
     return HinfResult(K=ctrl.K, gamma=upper, gamma_opt=float(gamma_opt), closed_loop=CL, method="lmi",
