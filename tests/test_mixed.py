@@ -64,22 +64,29 @@ def test_hinf_only_matches_riccati_sgc97_ex7():
     np.testing.assert_allclose(hr.gamma_opt, ref, rtol=1e-6)
 
 
-# Measured (one run): the SDP's optimum after the re-scaled passes is 9.9e-6 (sb10fd),
-# 1.2e-4 (sb10dd, discrete) and 1.9e-2 (sp211, stiff weights) above the Riccati optimum;
-# the 1e-6 target of issue 15 is met on SGC97 Ex. 7 only. No Riccati-boundary polish of
-# gamma (as lmihinf.lmi.synthesize does) is applied by mixed_syn yet.
-_NOT_MET = "mixed_syn's SDP optimum is not within 1e-6 of the Riccati optimum on this plant (see comment)"
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=_NOT_MET))
-                                  for n in ("sb10fd", "sb10dd", "sp211")])
+# The H-infinity objective alone goes to the single-objective engine (its change of
+# variables had left the optimum 9.9e-6, 1.2e-4 and 1.9e-2 above the Riccati optimum on
+# these three); with a region or an H2 channel the mixed LMIs are solved.
+@pytest.mark.parametrize("name", ["sb10fd", "sb10dd", "sp211"])
 def test_hinf_only_matches_riccati_regular_examples(name):
     P = examples.EXAMPLES[name].plant()
     ref = lmihinf.hinfsyn(P, method="riccati").gamma_opt
     h = mixed_syn(P).objectives["hinf"]
     np.testing.assert_allclose(h["bound_opt"], ref, rtol=1e-6)
     assert ref * (1 - 1e-9) <= h["value"] <= h["bound"] * (1 + 1e-7)
+
+
+def test_hinf_only_cap_is_met_or_infeasible():
+    P = examples.EXAMPLES["sb10fd"].plant()
+    ref = lmihinf.hinfsyn(P, method="riccati").gamma_opt
+    # a cap between the optimum and the default design level: the controller is built at it
+    cap = ref * (1 + 0.2 * lmihinf.DEFAULT_SETTINGS.lmi_backoff)
+    r = mixed_syn(P, hinf_max=cap)
+    h = r.objectives["hinf"]
+    assert h["bound"] == cap and h["ok"] and h["value"] <= cap
+    np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(r.K))[0], h["value"], rtol=1e-9)
+    with pytest.raises(lmihinf.InfeasibleError, match="hinf_max"):
+        mixed_syn(P, hinf_max=0.999 * ref)
 
 
 @pytest.mark.slow

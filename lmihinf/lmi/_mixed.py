@@ -108,7 +108,8 @@ class MixedResult:
     certificate : dict
         ``X``, ``Y``: the common Lyapunov pair in the plant's units (the closed-loop
         Lyapunov matrix of the ``-g I, -I`` inequalities has ``X`` as its leading block
-        and ``Y`` as that of its inverse).
+        and ``Y`` as that of its inverse). With the H-infinity objective alone (solved by
+        :func:`lmihinf.lmi.synthesize`): that engine's ``R, S, X, Y``.
     stats : dict
     plant : GeneralizedPlant
     passed : bool
@@ -428,6 +429,8 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
 
     Notes
     -----
+    The H-infinity objective alone (no H2 channel, no region, no ``dk_max``) is solved by
+    the single-objective engine, :func:`lmihinf.lmi.synthesize`, on that channel.
     With one objective the LMI is exact (no conservatism: its optimum is the optimal
     H-infinity level, resp. the optimal H2 cost); with several, or with a region, the
     common Lyapunov pair makes it an upper bound (SGC97 Sec. IV). The H2 LMI is that of
@@ -444,6 +447,8 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     P = as_plant(P, nmeas, ncon)
     settings = DEFAULT_SETTINGS if settings is None else settings
     spec = _check(P, hinf, h2, objective, hinf_max, h2_max, region, dk_max, settings)
+    if spec["h2"] is None and spec["region"] is None and spec["dk_max"] is None:
+        return _hinf_by_engine(P, spec, settings, t_start)
     if spec["h2"] is not None and P.dt == 0:
         _h2_feedthrough(P, *spec["h2"], settings.rank_rtol)
     sc = initial_scaling(P.blocks, P.dt)
@@ -481,6 +486,35 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     notes = [] if info.ok else [f"the optimum is an estimate: the SDP ended {info.status!r}"]
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
     return _design(P, spec, sc, bs, blocks, vals, settings, stats, notes, t_start)
+
+
+def _hinf_by_engine(P, spec, settings, t_start):
+    """The H-infinity objective alone: :func:`lmihinf.lmi.synthesize` on the channel.
+
+    With one objective and no region nothing couples the channels' certificates, and the
+    single-objective engine (elimination SDP, Riccati-boundary polish, explicit controller)
+    is the exact and the cheaper formulation; the change of variables here left its optimum
+    1e-5 .. 2e-2 above the Riccati optimum on sb10fd, sb10dd and sp211
+    (``tests/test_mixed.py``). ``hinf_max`` caps the design level.
+    """
+    from ._synthesize import synthesize
+
+    zi, wi = spec["hinf"]
+    Ps = _subplant(P, zi, wi)
+    res = synthesize(Ps, settings=settings)
+    cap = spec["hinf_max"]
+    if cap is not None:
+        if not res.gamma_opt < cap:
+            raise InfeasibleError(f"mixed synthesis is infeasible with hinf_max={cap:g}: the channel's "
+                                  f"H-infinity optimum is {res.gamma_opt:.10g}")
+        if res.gamma_design > cap:
+            res = synthesize(Ps, gamma=cap, settings=settings)
+    objectives = dict(hinf=dict(bound_opt=float(res.gamma_opt), bound=float(res.gamma_design),
+                                value=float(res.gamma), ok=bool(res.verification.passed)))
+    stats = dict(res.stats, method="lmi_mixed", engine="lmi.synthesize (one H-infinity objective, no region)",
+                 total=time.perf_counter() - t_start)
+    return MixedResult(K=res.K, closed_loop=P.lft(res.K), objectives=objectives, verification=res.verification,
+                       certificate=dict(res.certificate), stats=stats, plant=P)
 
 
 def _weights(X, Y):
