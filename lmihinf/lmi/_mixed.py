@@ -289,8 +289,10 @@ def _lmis(bs, dt, spec, region_blocks, v, bmat=cp.bmat):
     return out, eqs
 
 
-def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None, rho=None):
-    """level None: minimize alpha g + beta trace Q. Else max margin t with the objective <= level."""
+def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None, rho=None, chordal=False):
+    """level None: minimize alpha g + beta trace Q. Else max margin t with the objective <= level.
+
+    ``chordal``: Clarabel's chordal decomposition (ignored with an H2 channel)."""
     t0 = time.perf_counter()
     n = bs["A"].shape[0]
     weights = weights or (np.eye(n), np.eye(n))
@@ -331,7 +333,7 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None,
     # The margin problem is solved at the controller steps' looser tolerance: its point
     # need only be strictly feasible, and every objective is verified afterwards.
     info = solve(prob, settings if level is None else settings.replace(lmi_eps=MARGIN_EPS),
-                 build_time=time.perf_counter() - t0, chordal=False)
+                 build_time=time.perf_counter() - t0, chordal=chordal and spec["h2"] is None)
     if v["Xt"].value is None:
         return None, info
     val = lambda e: np.asarray(e.value, float)  # noqa: E731
@@ -538,7 +540,11 @@ def _design(P, spec, sc, bs, blocks, opt, settings, stats, notes, t_start):
     last = None
     for f in _BACKOFF_ESCALATION:
         level = (1.0 + f * settings.lmi_backoff) * J_opt if J_opt > 0 else f * settings.lmi_backoff
-        vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, level=level, weights=weights, rho=_RHO * n)
+        # an interior point only (the controller is verified): Clarabel's chordal
+        # decomposition, 2-3x faster here, costs digits only of an optimum (2e-6 on the
+        # H-infinity optimum of SGC97 Ex. 7, 2-3 digits on its H2 channel)
+        vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, level=level, weights=weights, rho=_RHO * n,
+                          chordal=True)
         stats["solves"].append(dict(phase="margin", status=info.status, iterations=info.iterations,
                                     build=info.build_time, solve=info.solve_time, level=level))
         if vals is None or info.status not in ("optimal", "optimal_inaccurate") or not vals["t"] > 0:
