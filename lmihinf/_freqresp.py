@@ -220,6 +220,11 @@ class Response:
                 self._plain_failures = 0
                 return G
             self._plain_failures += 1
+        return self._refined(p)
+
+    def _refined(self, p):
+        """``G(p)`` from the refined solve (:meth:`_solve`), ``C x + D`` in twice the precision."""
+        C, D = self.C, self.D
         x_hi, x_lo = self._solve(p)
         k = D.shape[1]
         X = np.hstack([x_hi.real, x_hi.imag])
@@ -231,6 +236,49 @@ class Response:
         """``sigma_max(G(p))`` for one complex point (``inf``: ``sigma_max(D)``)."""
         G = self.matrix(p)
         return float(np.linalg.norm(G, 2)) if G.size else 0.0
+
+    def exact_many(self, points):
+        """:meth:`exact` at several points: the plain solves batched (one LAPACK call for
+        all), the refined solve only where a plain one is not accurate enough."""
+        points = np.asarray(points, complex).ravel()
+        out = np.empty(points.size)
+        if self.D.size == 0:
+            out[:] = 0.0
+            return out
+        fin = np.isfinite(points)
+        out[~fin] = np.linalg.norm(self.D, 2)
+        idx = np.flatnonzero(fin)
+        if self.n == 0:
+            out[idx] = np.linalg.norm(self.D, 2)
+            return out
+        if idx.size:
+            G, ok = self._plain_many(points[idx])
+            if ok.any():
+                out[idx[ok]] = np.linalg.svd(G[ok], compute_uv=False)[:, 0]
+            for i in idx[~ok]:
+                G1 = self._refined(points[i])
+                out[i] = float(np.linalg.norm(G1, 2))
+        return out
+
+    def _plain_many(self, P):
+        """:meth:`_plain` at the points ``P`` at once: ``(G, ok)`` with ``G`` (k, q, m)."""
+        A, B, C, D, n = self.A, self.B, self.C, self.D, self.n
+        k = P.size
+        M = P[:, None, None] * np.eye(n)[None] - A[None]
+        Bk = np.broadcast_to(B.astype(complex), (k,) + B.shape)
+        try:
+            x = np.linalg.solve(M, Bk)
+        except np.linalg.LinAlgError:
+            return np.zeros((k,) + D.shape, complex), np.zeros(k, bool)
+        r = Bk - M @ x
+        noise = _EPS * (np.abs(M) @ np.abs(x) + np.abs(B)[None])
+        d = np.linalg.solve(M, (np.abs(r) + noise).astype(complex))
+        G = C[None] @ x + D[None]
+        err = np.abs(C)[None] @ np.abs(d) + _EPS * (np.abs(C)[None] @ np.abs(x) + np.abs(D)[None])
+        g = np.linalg.svd(G, compute_uv=False)[:, 0]
+        e = np.linalg.svd(err, compute_uv=False)[:, 0]
+        ok = np.all(np.isfinite(G), axis=(1, 2)) & (e <= _PLAIN_RTOL * g)
+        return G, ok
 
     # -- screening --------------------------------------------------------------------
     def screen(self, points):

@@ -322,11 +322,14 @@ class _Search:
     def exact(self, w):
         return self.resp.exact(_points([w], self.dt)[0])
 
+    def exact_many(self, w):
+        return self.resp.exact_many(_points(np.asarray(w, float), self.dt))
+
     def best(self, w, keep):
         """Exact values at the ``keep`` most promising of the frequencies ``w``."""
         w = np.asarray(w, float)
         if w.size <= keep:
-            return np.array([self.exact(x) for x in w]), np.arange(w.size)
+            return self.exact_many(w), np.arange(w.size)
         approx = self.resp.screen(_points(w, self.dt))
         idx = np.argsort(approx)[::-1][:keep]
         # The two ends of the frequency range (0 and infinity, or pi) are stationary
@@ -335,7 +338,7 @@ class _Search:
         # family, tests/test_hinfnorm_stress.py), where the peak can be.
         ends = [int(np.argmin(w)), int(np.argmax(w))]
         idx = np.concatenate([idx, [i for i in ends if i not in idx]]).astype(int)
-        return np.array([self.exact(x) for x in w[idx]]), idx
+        return self.exact_many(w[idx]), idx
 
     def local_max(self, w0, f0, wl, wr):
         return _polish(self.exact, w0, wl, wr, f0, self.floor)
@@ -365,7 +368,7 @@ def _level_set(S, g_lb, w_pk, H, r, dt):
             near = np.flatnonzero(approx >= (1.0 - 1e-6) * g_lb)
             near = np.setdiff1d(near, idx)
             if near.size:
-                vals = np.concatenate([vals, [S.exact(x) for x in mids[near]]])
+                vals = np.concatenate([vals, S.exact_many(mids[near])])
                 idx = np.concatenate([idx, near])
         k = int(np.argmax(vals))
         if vals[k] <= (1.0 + r) * g_lb:
@@ -389,14 +392,14 @@ def _safety_pass(S, lam, g_lb, dt):
     # the screen's error can reach 1e-3 relative next to near-cancelled slow poles (see
     # _Search.best): candidates within 1e-2 of the bound get the exact evaluation
     cand = np.flatnonzero(approx >= (1.0 - 1e-2) * g_lb)
-    best = None
-    for j in cand[np.argsort(approx[cand])[::-1]][:8]:
-        f = S.exact(w[j])
-        if f > g_lb and (best is None or f > best[0]):
-            best = (f, float(w[j]), j)
-    if best is None:
+    top = cand[np.argsort(approx[cand])[::-1]][:8]
+    if top.size == 0:
         return None
-    f, wj, j = best
+    vals = S.exact_many(w[top])
+    k = int(np.argmax(vals))
+    if not vals[k] > g_lb:
+        return None
+    f, wj, j = float(vals[k]), float(w[top[k]]), int(top[k])
     wl = w[j - 1] if j > 0 else 0.0
     wr = w[j + 1] if j + 1 < w.size else 2.0 * max(wj, 1e-300)
     if dt > 0:
@@ -488,6 +491,9 @@ class _Scaled:
 
     def exact(self, w):
         return self.S.exact(w) / self.f
+
+    def exact_many(self, w):
+        return self.S.exact_many(w) / self.f
 
     def best(self, w, keep):
         vals, idx = self.S.best(w, keep)
