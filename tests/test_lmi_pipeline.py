@@ -66,9 +66,14 @@ def test_recovery_policy_table_regular_plant(attempt, failure, fixed, expected):
 
 
 EXPLICIT = Attempt(source="explicit")
+SHORTCUT = Attempt(source="explicit", center=False)
 
 
 @pytest.mark.parametrize("attempt, failure, fixed, regular, expected", [
+    # the scaled gamma-optimal certificates, then the center, whatever the failure
+    (SHORTCUT, "solver", False, False, (EXPLICIT,)),
+    (SHORTCUT, "verification", True, True, (EXPLICIT,)),
+    (SHORTCUT, "ill_posed", False, True, (EXPLICIT,)),
     # balanced coordinates, then the user's, then the change of variables
     (EXPLICIT, "solver", False, False, (Attempt(source="explicit", weights=False),)),
     (EXPLICIT, "verification", True, True, (Attempt(source="explicit", weights=False),)),
@@ -80,8 +85,9 @@ def test_recovery_policy_table_explicit_first(attempt, failure, fixed, regular, 
 
 
 def test_first_attempt_is_explicit_in_continuous_time_only():
-    assert _policy.first_attempt(0.0) == EXPLICIT
+    assert _policy.first_attempt(0.0) == SHORTCUT
     assert _policy.first_attempt(0.1) == Attempt()
+    assert _policy.is_shortcut(SHORTCUT) and not _policy.is_shortcut(EXPLICIT)
 
 
 def test_recovery_policy_terminates_and_rejects_unknown_failures():
@@ -98,7 +104,7 @@ def test_recovery_policy_terminates_and_rejects_unknown_failures():
         assert a not in seen
         seen.append(a)
         queue = list(after(a, "verification", regular=True)) + queue
-    assert len(seen) == 2 + 1 + 2 * (LAST + 1)
+    assert len(seen) == 3 + 1 + 2 * (LAST + 1)
     with pytest.raises(ValueError, match="failure"):
         after(Attempt(), "bogus")
 
@@ -286,3 +292,17 @@ def test_singular_tf1_gets_a_verified_controller_from_the_explicit_formulas():
     assert res.verification.passed and res.stats["controller_source"] == "explicit"
     assert status == "optimal" and res.gamma_opt <= g_plain * (1 + 1e-6)
     np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(res.K))[0], res.gamma_upper, rtol=1e-8)
+
+
+def test_controller_from_the_scaled_optimal_certificates_needs_no_sdp():
+    # sb10fd (regular, continuous): (c R, c S) with c = gamma_design / gamma_sdp is strictly
+    # feasible at the design level, so the explicit controller needs no controller SDP
+    res = _lmi(examples.sb10fd_example())
+    ctrl = [s for s in res.stats["solves"] if s["phase"] == "controller"]
+    assert len(ctrl) == 1 and ctrl[0]["center"] is False and ctrl[0]["iterations"] == 0
+    assert ctrl[0]["margin"] > 0
+    assert res.stats["controller_source"] == "explicit" and res.verification.passed
+    assert res.gamma <= res.gamma_design
+    # and the optimum is that of the Riccati method (a regular plant)
+    ref = lmihinf.hinfsyn(examples.sb10fd_example(), method="riccati").gamma_opt
+    np.testing.assert_allclose(res.gamma_opt, ref, rtol=1e-6)

@@ -29,7 +29,7 @@ import numpy as np
 from .._errors import NumericalWarning
 from . import _tuning
 from ._change_of_variables import cov_lmis, solve_change_of_variables
-from ._elimination import solve_center
+from ._elimination import scaled_optimum, solve_center
 from ._explicit import explicit_variables
 from ._linalg import min_eig
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
@@ -153,12 +153,15 @@ def _balancing(R, S):
 
 
 def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
-    """Stage 3 without a controller SDP (continuous time): the most interior (R, S) at
-    ``gamma_design`` (:func:`lmihinf.lmi._elimination.solve_center`), in the state
-    coordinates that balance gamma_opt's certificates, then the explicit formulas of
-    :mod:`lmihinf.lmi._explicit` and the reconstruction; ControllerFailure otherwise.
+    """Stage 3 without a controller SDP (continuous time): a strictly feasible (R, S) at
+    ``gamma_design`` in the state coordinates that balance gamma_opt's certificates, then
+    the explicit formulas of :mod:`lmihinf.lmi._explicit` and the reconstruction;
+    ControllerFailure otherwise.
 
-    The coordinates: in a development comparison on 16 of the plants of
+    The (R, S): with ``attempt.center`` False the gamma-optimal certificates scaled to
+    the design level (:func:`lmihinf.lmi._elimination.scaled_optimum`, no SDP); else the
+    most interior point (:func:`lmihinf.lmi._elimination.solve_center`). The
+    coordinates: in a development comparison on 16 of the plants of
     benchmarks/lmi_vs_plain.py (not kept as a result file), the center was strictly
     feasible far more often in these coordinates than in the user's or the initially
     scaled ones; the policy retries in the user's coordinates.
@@ -167,20 +170,34 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
     sc = Scaling(T=_balancing(gopt.R, gopt.S) if attempt.weights else np.eye(n), du=np.ones(nu), dy=np.ones(ny),
                  cw=1.0, cz=1.0, alpha=1.0)  # a state transformation only: K is unchanged by it
     b = sc.apply(prep.b0)
-    cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
-    # a construction aid: MARGIN_EPS and the sparse null-space bases (a development
-    # comparison on 12 plants, not kept as a result file: the same strict margins as at
-    # lmi_eps with fewer iterations; the time is in benchmarks/results/lmi_vs_plain.json)
-    R, S, cm, info = solve_center(b, prep.dt, gamma_design, cap, settings.replace(lmi_eps=_tuning.MARGIN_EPS),
-                                  sparse=True)
-    rec = dict(phase="controller", source="explicit", weights=attempt.weights, status=info.status, iterations=info.iterations,
-               build=info.build_time, solve=info.solve_time, gamma=gamma_design,
-               margin=None if cm is None else min(cm.values()))
+    if not attempt.center:
+        if not gamma_design > gopt.gamma_sdp:
+            raise ControllerFailure("solver", f"gamma_design {gamma_design:.10g} is not above the SDP's level "
+                                    f"{gopt.gamma_sdp:.10g}: its certificates do not scale to it")
+        R, S, cm = scaled_optimum(b, prep.dt, sc.certificate_to(gopt.R, "R"), sc.certificate_to(gopt.S, "S"),
+                                  gopt.gamma_sdp, gamma_design, settings)
+        rec = dict(phase="controller", source="explicit", center=False, weights=attempt.weights, status="optimal",
+                   iterations=0, build=0.0, solve=0.0, gamma=gamma_design, margin=min(cm.values()))
+        what = "the scaled gamma-optimal certificates"
+    else:
+        cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
+        # a construction aid: MARGIN_EPS and the sparse null-space bases (a development
+        # comparison on 12 plants, not kept as a result file: the same strict margins as at
+        # lmi_eps with fewer iterations; the time is in benchmarks/results/lmi_vs_plain.json)
+        R, S, cm, info = solve_center(b, prep.dt, gamma_design, cap, settings.replace(lmi_eps=_tuning.MARGIN_EPS),
+                                      sparse=True)
+        rec = dict(phase="controller", source="explicit", center=True, weights=attempt.weights, status=info.status,
+                   iterations=info.iterations, build=info.build_time, solve=info.solve_time, gamma=gamma_design,
+                   margin=None if cm is None else min(cm.values()))
+        what = "the center of the elimination LMIs"
+        if cm is None:
+            stats["solves"].append(rec)
+            raise ControllerFailure("solver", f"{what} at gamma={gamma_design:.10g}: no iterate (status "
+                                    f"{info.status!r})", info.status)
     stats["solves"].append(rec)
-    if cm is None or not min(cm.values()) > 0:
-        raise ControllerFailure("solver", f"the center of the elimination LMIs at gamma={gamma_design:.10g} is "
-                                f"not strictly feasible (status {info.status!r}"
-                                + ("" if cm is None else f", margin {min(cm.values()):.3e}") + ")", info.status)
+    if not min(cm.values()) > 0:
+        raise ControllerFailure("solver", f"{what} at gamma={gamma_design:.10g} are not strictly feasible "
+                                f"(margin {min(cm.values()):.3e})", rec["status"])
     v = explicit_variables(b, R, S, gamma_design)
     if v is None:
         raise ControllerFailure("solver", f"the explicit formulas found no gain at gamma={gamma_design:.10g}")

@@ -194,6 +194,24 @@ def solve_center(b, dt, gamma, cap, settings, sparse=False):
     return Rv, Sv, dict(center_R=mR, center_S=mS, center_coupling=mC), info
 
 
+def scaled_optimum(b, dt, R, S, gamma_cert, gamma, settings, sparse=True):
+    """``(c R, c S)`` with ``c = gamma / gamma_cert`` and its margins at ``gamma``.
+
+    Continuous time: if ``(R, S)`` satisfies (4.18)-(4.20) at ``gamma_cert``, the
+    congruence ``diag(sqrt(c) I, sqrt(c) I, I / sqrt(c))`` (it commutes with the
+    projections) maps (4.18) to (4.18) at ``(c R, c gamma)`` minus ``(c - 1/c) gamma`` on
+    the ``w`` block (likewise (4.19)), and ``[[c R, I], [I, c S]] > 0`` for ``c > 1``: the
+    gamma-optimal certificates, scaled, are feasible at the design level, with no SDP.
+    Whether strictly is decided by their margins, evaluated in floating point (as for
+    :func:`solve_center`). Returns ``(R, S, margins)``.
+    """
+    c = gamma / gamma_cert
+    TR, TS = _projections(b, settings.rank_rtol, sparse)
+    Rc, Sc = c * _sym(R), c * _sym(S)
+    LRv, LSv, Cv = elimination_lmis(b, dt, Rc, Sc, gamma, TR, TS, np.block, np.eye)
+    return Rc, Sc, dict(center_R=min_eig(-LRv), center_S=min_eig(-LSv), center_coupling=min_eig(Cv))
+
+
 def _sym(M):
     return 0.5 * (M + M.T)  # exact symmetry of the cone arguments
 

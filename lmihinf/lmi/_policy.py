@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 from ._tuning import BACKOFF_FACTORS
 
-__all__ = ["Attempt", "FAILURES", "first_attempt", "after"]
+__all__ = ["Attempt", "FAILURES", "first_attempt", "after", "is_shortcut"]
 
 # why an attempt failed
 FAILURES = ("solver", "verification", "ill_posed")
@@ -33,21 +33,32 @@ class Attempt:
     strictly_proper : bool
         ``D_K = 0`` (when ``I + D_K D22`` would be singular).
     source : {"explicit", "cov", "riccati"}
-        ``"explicit"``: the most interior (R, S) and the explicit formulas (continuous
+        ``"explicit"``: a strictly feasible (R, S) and the explicit formulas (continuous
         time); ``"cov"``: the change-of-variables LMI; ``"riccati"``: the Glover-Doyle
         central controller at the same ``gamma_design`` (regular plants only).
+    center : bool
+        For ``"explicit"``: the most interior (R, S) at ``gamma_design`` (one SDP); False:
+        the gamma-optimal certificates scaled to ``gamma_design`` (no SDP).
     """
 
     level: int = 0
     weights: bool = True
     strictly_proper: bool = False
     source: str = "cov"
+    center: bool = True
 
 
 def first_attempt(dt=0.0):
-    """The attempt the controller stage starts with: the explicit formulas in continuous
-    time (no controller SDP), the change of variables in discrete time."""
-    return Attempt(source="explicit") if dt == 0 else Attempt()
+    """The attempt the controller stage starts with: the explicit formulas from the
+    scaled gamma-optimal certificates in continuous time (no controller SDP), the change
+    of variables in discrete time."""
+    return Attempt(source="explicit", center=False) if dt == 0 else Attempt()
+
+
+def is_shortcut(attempt):
+    """True for the attempt without an SDP (scaled gamma-optimal certificates): when it
+    fails, the regular construction follows and nothing was recovered."""
+    return attempt.source == "explicit" and not attempt.center
 
 
 def after(attempt, failure, fixed_gamma=False, regular=False):
@@ -65,7 +76,8 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
     regular : bool
         D12 and D21 have full rank (the Riccati formulas apply).
 
-    Rules: a failed explicit construction is repeated in the user's coordinates, then
+    Rules: a failed explicit construction from the scaled gamma-optimal certificates is
+    followed by the one from the center; a failed one from the center is repeated in the user's coordinates, then
     followed by the change of variables at the same level; on a regular plant, a failed first attempt is followed by the central
     controller of the Riccati formulas at the same ``gamma_design`` (backing off costs
     more than changing the construction: measured on the DC-motor and sampled S/KS/T
@@ -77,6 +89,9 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
     """
     if failure not in FAILURES:
         raise ValueError(f"failure: expected one of {FAILURES}, found {failure!r}")
+    if attempt.source == "explicit" and not attempt.center:
+        # the scaled certificates sit at the gamma-optimal boundary: the center next
+        return (replace(attempt, center=True),)
     if attempt.source == "explicit":
         # balanced certificate coordinates first, then the user's (measured: the DC-motor
         # plant's center is strictly feasible only in the latter)

@@ -158,7 +158,8 @@ def _pipeline(P, gamma, settings, notes=None):
         except ControllerFailure as exc:
             error = SolverError(str(exc), status=exc.status)
             queue = list(_policy.after(attempt, exc.kind, gamma is not None, prep.regular)) + queue
-            notes.append(f"{exc} ({attempt})")
+            if not _policy.is_shortcut(attempt):   # a shortcut's failure is no recovery
+                notes.append(f"{exc} ({attempt})")
             continue
         with _stats.phase(stats, "verify"):
             CL, ver, _ = verify_controller(P, ctrl.K, gamma_design, settings, lmi_margins=ctrl.margins,
