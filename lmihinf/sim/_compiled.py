@@ -428,6 +428,18 @@ def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work
 
 
 @njit(cache=True, fastmath=_FAST)
+def _accel(x, tau, friction, chain, work, acc, L):
+    """:func:`chain_accel` as a called (not inlined) kernel, for the Jacobian's evaluations.
+
+    ``_jacobian`` evaluates the chain ``2 ndof + 1`` times per Jacobian, a small share of
+    the run, so it calls this one compiled copy instead of inlining the largest kernel
+    at its two call sites: each inlined copy is typed, lowered and optimized again (see
+    the module docstring and ``benchmarks/results/sim_speed.json``, ``compile``).
+    """
+    return chain_accel(x, tau, friction, chain, work, acc, L)
+
+
+@njit(cache=True, fastmath=_FAST)
 def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L,
               J, ft, ju, zp, fp):
     """Closed-loop Jacobian J (robot block by forward differences) and dF/dt (exact)."""
@@ -440,7 +452,7 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
     nk = Ak.shape[0] if continuous else 0
     # base point: torque and Cholesky factor (for d acc / d tau = M^-1 [I; 0])
     _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, True)
-    chain_accel(z[:nr], tau, friction, chain, work, acc, L)
+    _accel(z[:nr], tau, friction, chain, work, acc, L)
     for j in range(nj):
         for i in range(nd):
             fp[i] = 1.0 if i == j else 0.0
@@ -469,7 +481,7 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
     for j in range(nr):
         h = sq * max(1.0, abs(z[j]))
         zp[j] = z[j] + h
-        chain_accel(zp[:nr], tau0, friction, chain, work, fp, L)
+        _accel(zp[:nr], tau0, friction, chain, work, fp, L)
         zp[j] = z[j]
         for i in range(nd):
             J[nd + i, j] = (fp[i] - f0[nd + i]) / h
