@@ -18,12 +18,16 @@ A method ``M@job`` runs at the main job's tolerances (``lmihinf.job.SIM_RTOL``,
 
 Accuracy (``--accuracy-t-final T``, 0 to skip): every method is also run over the first T
 seconds and compared with LSODA at rtol 1e-10, atol 1e-12 (max |theta| and |q| errors).
+Compile (``--compile-runs K``, 0 to skip): the simulator's kernels are compiled K times in a
+fresh process on an empty numba cache (a temporary ``LMIHINF_CACHE_DIR``), then loaded once
+from the filled cache; wall and CPU seconds of each (CPU time is less sensitive to the shared
+machine's load), and the load average at each run.
 Writes ``benchmarks/results/sim_speed.json``.
 
 Usage::
 
     python benchmarks/sim_speed.py [--t-final 100] [--modes 4] [--methods LSODA compiled compiled@job]
-        [--ref-t-final T] [--accuracy-t-final 5] [--rtol R] [--atol A] [--out FILE]
+        [--ref-t-final T] [--accuracy-t-final 5] [--compile-runs 2] [--rtol R] [--atol A] [--out FILE]
 """
 
 import argparse
@@ -49,6 +53,8 @@ def main():
                     help="run the first method on this shorter horizon (its wall time scaled)")
     ap.add_argument("--accuracy-t-final", type=float, default=5.0,
                     help="horizon of the accuracy check against LSODA at rtol 1e-10 (0: skip)")
+    ap.add_argument("--compile-runs", type=int, default=2,
+                    help="cold compiles of the kernels, each in a fresh process on an empty cache (0: skip)")
     ap.add_argument("--rtol", type=float, default=1e-5)
     ap.add_argument("--atol", type=float, default=1e-7)
     ap.add_argument("--out", default=str(pathlib.Path(__file__).parent / "results" / "sim_speed.json"))
@@ -112,12 +118,54 @@ def main():
                                          max_abs_q_error=float(np.abs(sim.q - ref.q).max()),
                                          wall_time=sim.stats["wall_time"]))
         print(json.dumps(accuracy, default=_plain), flush=True)
+    compile_ = _compile_runs(args.modes, args.compile_runs) if args.compile_runs > 0 else None
+    if compile_ is not None:
+        print(json.dumps(compile_), flush=True)
     out = pathlib.Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     # the shared machine's load (1, 5, 15 min) when the runs ended: absolute times scale with it
-    out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows, accuracy=accuracy,
+    out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows, accuracy=accuracy, compile=compile_,
                                    loadavg_1_5_15min=list(__import__("os").getloadavg())), indent=1, default=_plain)
                    + "\n", encoding="utf-8")
+
+
+def _compile_once(modes, cache):
+    """Wall and CPU seconds of one child process compiling (or loading) the kernels."""
+    import os
+    import resource
+    import subprocess
+    import sys
+
+    env = dict(os.environ, LMIHINF_CACHE_DIR=str(cache))
+    env.pop("NUMBA_CACHE_DIR", None)
+    code = (f"import sys; sys.path.insert(0, {str(pathlib.Path(__file__).resolve().parents[1])!r}); "
+            "import time; from lmihinf.models import MacroMicroManipulator; "
+            "from lmihinf.sim._compiled_setup import compile_kernels; "
+            f"r = MacroMicroManipulator(n_modes={int(modes)}); c0 = time.process_time(); "
+            "s = compile_kernels(r); print(s, time.process_time() - c0)")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    wall, cpu = (float(v) for v in done.stdout.split()[-2:])
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return dict(wall_s=wall, cpu_s=cpu, process_cpu_s=after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
+                loadavg_1min=__import__("os").getloadavg()[0])
+
+
+def _compile_runs(modes, k):
+    """``k`` cold compiles (each on an empty cache) and one load from the filled cache."""
+    import shutil
+    import tempfile
+
+    cold = []
+    for _ in range(k):
+        cache = pathlib.Path(tempfile.mkdtemp(prefix="lmihinf-compile-"))
+        try:
+            cold.append(_compile_once(modes, cache))
+            warm = _compile_once(modes, cache)
+        finally:
+            shutil.rmtree(cache, ignore_errors=True)
+    return dict(modes=modes, cold=cold, warm_last=warm, cold_cpu_min_s=min(c["cpu_s"] for c in cold),
+                cold_wall_min_s=min(c["wall_s"] for c in cold))
 
 
 def _tolerances(spec, args):

@@ -8,18 +8,26 @@ fastmath=_FAST)``: the first call in a fresh environment compiles (``compile_col
 numba's cache in the user cache directory (:mod:`lmihinf.sim._jit_cache`;
 ``compile_warm``); ``simulate`` reports this as ``stats["compile_time"]``, inside
 ``stats["wall_time"]``. The main job compiles in a background process while it designs
-(:mod:`lmihinf.sim._warmup`). Where the compile time goes (numba's per-pass timers, one
-cold compile on the shared machine): about half in type inference, which compiles the
-callees (``_rhs`` ~5 s with the inlined chain, ``_jacobian`` ~3 s, the LU kernels ~2 s),
-and half in ``integrate``'s own lowering, whose LLVM module links and re-optimizes every
-callee; not inlining ``chain_accel`` (the largest inlined kernel, three call sites)
-changed the total by less than the machine's noise (56.8 against 58.6 s under load), so
-the inlining stays. The small kernels called
-per evaluation (monomials, Cholesky, reference, torque, the chain itself) are inlined
-into their callers: a call between numba functions passes every array as a struct with
-reference counting, and inlining took the closed-loop right-hand side from 2.03 to
-1.55 us (same process, alternating runs); inlining the right-hand side and the linear
-solves too gained another 7 % but cost 10 s more compile time.
+(:mod:`lmihinf.sim._warmup`). Where the compile time goes (numba's per-pass timers and a
+profile of one cold compile, issue 17): about half in LLVM -- the optimization and machine
+code of every kernel, and again of each caller's module, which links its callees'
+code (``integrate``'s holds all of them) -- about a quarter in numba's inlining of the
+``inline="always"`` kernels (a deep copy of the callee's IR at every call site), the rest
+in numba's typing and lowering. Two changes shortened it (``benchmarks/results/
+sim_speed.json``, ``compile``): the Jacobian calls one compiled copy of the chain
+(:func:`_accel`) instead of inlining it at two call sites, and the kernels only
+``integrate`` calls get no Python or C entry point (``_internal``). What did not pay:
+``NUMBA_OPT`` 1 or 2 changed the cold compile by less than the machine's noise, and 0
+makes the kernels uncacheable (numba: "dynamic globals") and the simulation 15 times
+slower (numba's cache index does not include the optimization level: a cache filled at
+one level is loaded at any); calling the small kernels (monomials, Cholesky, reference,
+torque) instead of inlining them saved little and slowed the right-hand side. The
+kernels the right-hand side evaluates per call (monomials, Cholesky, reference, torque,
+the chain itself) are inlined into it: a call between numba functions passes every
+array as a struct with reference counting, and inlining took the closed-loop
+right-hand side from 2.03 to 1.55 us (same process, alternating runs); inlining the
+right-hand side and the linear solves too gained another 7 % but cost 10 s more compile
+time.
 
 Dynamics
 --------
@@ -139,6 +147,11 @@ from numba import njit
 _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
 __all__ = ["chain_accel", "make_work", "integrate", "ROS34PW2"]
+
+# the kernels only integrate() calls: without the Python and C entry points numba would
+# otherwise generate, optimize and compile for each of them (unboxing every argument
+# array, ~20 % of their code; a shorter cold compile, sim_speed.json "compile")
+_internal = njit(cache=True, fastmath=_FAST, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 def _ros34pw2():
@@ -410,7 +423,7 @@ def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, 
     _affine(Ck, z[nr:], Dk, e, tau)
 
 
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L, out):
     """Closed-loop right-hand side F(t, z) into out; False if M lost definiteness."""
     Ak, Bk, Ck, Dk = ctrl
@@ -427,7 +440,7 @@ def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work
     return ok
 
 
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _accel(x, tau, friction, chain, work, acc, L):
     """:func:`chain_accel` as a called (not inlined) kernel, for the Jacobian's evaluations.
 
@@ -439,7 +452,7 @@ def _accel(x, tau, friction, chain, work, acc, L):
     return chain_accel(x, tau, friction, chain, work, acc, L)
 
 
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L,
               J, ft, ju, zp, fp):
     """Closed-loop Jacobian J (robot block by forward differences) and dF/dt (exact)."""
@@ -516,7 +529,7 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
 
 
 # -- dense LU -------------------------------------------------------------------------
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _lu(A, piv):
     """LU with partial pivoting in place; False if singular."""
     n = A.shape[0]
@@ -545,7 +558,7 @@ def _lu(A, piv):
     return True
 
 
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _lu_solve(A, piv, b):
     n = A.shape[0]
     for k in range(n):
@@ -566,7 +579,7 @@ def _lu_solve(A, piv, b):
         b[i] = s / A[i, i]
 
 
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _reduced_matrix(J, hg, nd, R):
     """``R = I / hg - J22 - hg J21`` over the rates and controller states.
 
@@ -585,7 +598,7 @@ def _reduced_matrix(J, hg, nd, R):
             R[i, j] -= hg * J[nd + i, j]
 
 
-@njit(cache=True, fastmath=_FAST)
+@_internal
 def _reduced_solve(R, piv, J, hg, nd, b, y):
     """Solve ``(I / hg - J) u = b`` in place in b, with R from :func:`_reduced_matrix`."""
     m = R.shape[0]
