@@ -13,10 +13,13 @@ profile of one cold compile, issue 17): about half in LLVM -- the optimization a
 code of every kernel, and again of each caller's module, which links its callees'
 code (``integrate``'s holds all of them) -- about a quarter in numba's inlining of the
 ``inline="always"`` kernels (a deep copy of the callee's IR at every call site), the rest
-in numba's typing and lowering. Two changes shortened it (``benchmarks/results/
-sim_speed.json``, ``compile``): the Jacobian calls one compiled copy of the chain
-(:func:`_accel`) instead of inlining it at two call sites, and the kernels only
-``integrate`` calls get no Python or C entry point (``_internal``). What did not pay:
+in numba's typing and lowering. Two changes cut the code numba and LLVM process: the
+Jacobian calls one compiled copy of the chain (:func:`_accel`) instead of inlining it at
+two call sites (its inlining and lowering passes took a third of the time before), and
+the kernels only ``integrate`` calls get no Python or C entry point (``_internal``); on
+the loaded shared machine, paired cold compiles put the gain at 0-20 %, inside the noise
+(the current cold compile: ``benchmarks/results/sim_speed.json``, ``compile``; the
+simulation's arithmetic is that of the regression cases to round-off). What did not pay:
 ``NUMBA_OPT`` 1 or 2 changed the cold compile by less than the machine's noise, and 0
 makes the kernels uncacheable (numba: "dynamic globals") and the simulation 15 times
 slower (numba's cache index does not include the optimization level: a cache filled at
@@ -150,7 +153,7 @@ __all__ = ["chain_accel", "make_work", "integrate", "ROS34PW2"]
 
 # the kernels only integrate() calls: without the Python and C entry points numba would
 # otherwise generate, optimize and compile for each of them (unboxing every argument
-# array, ~20 % of their code; a shorter cold compile, sim_speed.json "compile")
+# array: ~20 % of their optimized LLVM code, measured by inspect_llvm)
 _internal = njit(cache=True, fastmath=_FAST, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
@@ -446,8 +449,8 @@ def _accel(x, tau, friction, chain, work, acc, L):
 
     ``_jacobian`` evaluates the chain ``2 ndof + 1`` times per Jacobian, a small share of
     the run, so it calls this one compiled copy instead of inlining the largest kernel
-    at its two call sites: each inlined copy is typed, lowered and optimized again (see
-    the module docstring and ``benchmarks/results/sim_speed.json``, ``compile``).
+    at its two call sites: each inlined copy is copied, typed, lowered and optimized
+    again (see the module docstring).
     """
     return chain_accel(x, tau, friction, chain, work, acc, L)
 
