@@ -28,6 +28,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
+from ._hamiltonian import j_hamiltonian
+from ._newton import leftmost_start, newton_stabilizing
 
 __all__ = ["Feasibility", "feasibility", "solve_ham", "reexamine"]
 
@@ -63,6 +65,56 @@ def solve_ham(Ham, settings, Habs=None):
     n = Ham.shape[0] // 2
     if n == 0:
         return np.zeros((0, 0)), "ok", {"roundoff": 0.0}
+    X, why, info = _solve_schur(Ham, settings, Habs)
+    if X is None and why in _SPECTRUM_FAILURES:
+        X, info = _newton_reexamine(Ham, Habs, info, settings)
+        why = "ok" if X is not None else why
+    return X, why, info
+
+
+# failures decided by the computed spectrum of H alone: re-examined on the Riccati equation
+_AXIS = "eigenvalues on the imaginary axis"
+_REORDER = _AXIS + " (Schur reordering failed)"
+_SPECTRUM_FAILURES = (_AXIS, _REORDER)
+
+
+def _newton_reexamine(Ham, Habs, info, settings):
+    """``(X, info)`` from :func:`._newton.newton_stabilizing` after a spectrum failure.
+
+    The n leftmost eigenvalues of the (balanced) Hamiltonian give the start; X counts only
+    when it solves the Riccati equation to round-off with a stable closed loop formed from
+    the data (ZDG 1996 Thm 13.5), see :mod:`._newton`. Returns ``(None, info)`` otherwise.
+    """
+    Hb, (d, _) = matrix_balance(Ham, permute=False, separate=True)
+    out = None
+    for X0 in _starts(Ham, Hb, d):
+        out = newton_stabilizing(Ham, Habs, X0, settings)
+        if out is not None:
+            break
+    info = dict(info, newton="failed" if out is None else "accepted")
+    if out is None:
+        return None, info
+    X, ninfo = out
+    info.update(ninfo, reexamined=True, asymmetry=0.0)
+    return X, info
+
+
+def _starts(Ham, Hb, d):
+    """Starting points for Newton's method: the subspace of the n leftmost eigenvalues of H,
+    then ``X0 = 0`` when ``Ham11`` is stable (Kleinman's start: J_inf of a plant whose weight
+    poles are zeros of P21 has Y_inf ~ 0, and a conjugate pair computed on the axis leaves no
+    n leftmost eigenvalues to choose)."""
+    n = Ham.shape[0] // 2
+    X0 = leftmost_start(Hb, d)
+    if X0 is not None:
+        yield X0
+    if np.all(np.linalg.eigvals(Ham[:n, :n]).real < 0):
+        yield np.zeros((n, n))
+
+
+def _solve_schur(Ham, settings, Habs):
+    """:func:`solve_ham` by the ordered Schur form alone (Laub 1979)."""
+    n = Ham.shape[0] // 2
     # diagonal balancing (exact powers of 2): the blocks of a Hamiltonian differ in scale by
     # 1/gamma^2 for small gamma; the stable subspace basis U becomes diag(d)^{-1} U
     Ham, (d, _) = matrix_balance(Ham, permute=False, separate=True)
@@ -70,7 +122,7 @@ def solve_ham(Ham, settings, Habs=None):
         T, U, sdim = sla.schur(Ham, output="real", sort="lhp", check_finite=False)
     except np.linalg.LinAlgError:
         # LAPACK's reordering moved eigenvalues across the axis: they sit (numerically) on it
-        return None, "eigenvalues on the imaginary axis (Schur reordering failed)", {}
+        return None, _REORDER, {}
     # LAPACK's standardized quasi-triangular form: diag(T) holds the real parts
     re = np.diag(T)
     hnorm = np.linalg.norm(Ham, 1)
@@ -84,7 +136,7 @@ def solve_ham(Ham, settings, Habs=None):
     min_re = float(np.min(mod / np.maximum(absl, _EPS * hnorm))) if n else 1.0
     info = {"min_abs_re_rel": min_re}
     if np.any(mod <= axis_tol):
-        return None, "eigenvalues on the imaginary axis", info
+        return None, _AXIS, info
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n}", info
     info["_schur"] = (T, U, d, Habs)   # kept for reexamine(); not part of the reported margins
@@ -184,49 +236,29 @@ def feasibility(N, gamma, settings):
     if not gamma > N.parrott * (1 + settings.riccati_psd_rtol):
         return Feasibility(gamma, False, "gamma <= Parrott lower bound from D11", margins=margins)
     g2 = gamma * gamma
-    D12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
-    D21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
-    B = np.hstack([B1, B2])
-    C = np.vstack([C1, C2])
-    D1 = np.hstack([D11, D12])
-    Dd1 = np.vstack([D11, D21])
-    R = D1.T @ D1
-    R[:nw, :nw] -= g2 * np.eye(nw)
-    Rt = Dd1 @ Dd1.T
-    Rt[:nz, :nz] -= g2 * np.eye(nz)
-    # X Riccati
-    G = np.hstack([D1.T @ C1, B.T])          # [D1.^T C1, B^T]
-    W = np.linalg.solve(R, G)                # R^{-1} [D1.^T C1, B^T]
-    left = np.vstack([B, -C1.T @ D1])
-    Hm = np.block([[A, np.zeros((n, n))], [-C1.T @ C1, -A.T]]) - left @ W
-    Habs = (np.block([[np.abs(A), np.zeros((n, n))], [np.abs(C1.T) @ np.abs(C1), np.abs(A.T)]])
-            + np.abs(left) @ np.abs(W))
+    # X Riccati: H_inf is J_inf of the dual data, both formed without cancellation (._hamiltonian)
+    Hm, Habs = j_hamiltonian(A.T, C1.T, B1.T, B2.T, D11.T, g2)
     X, why, info = solve_ham(Hm, settings, Habs)
     schur = info.pop("_schur", None)
     margins["H"] = info
     if X is None:
         return Feasibility(gamma, False, f"X_inf Hamiltonian H_inf: {why}", margins=margins)
     bad, margins["X_min_eig_rel"] = _psd_fails(X, info["roundoff"], settings)
-    if bad:     # re-examined at the data's precision before it counts as infeasible
+    if bad and schur is not None:   # re-examined at the data's precision before it counts as infeasible
         info["roundoff"] = reexamine(schur, info["roundoff"])
         bad, margins["X_min_eig_rel"] = _psd_fails(X, info["roundoff"], settings)
         info["reexamined"] = True
     if bad:
         return Feasibility(gamma, False, "X_inf not positive semidefinite", X=X, margins=margins)
     # Y Riccati (dual)
-    Gt = np.hstack([Dd1 @ B1.T, C])          # [D.1 B1^T, C]
-    Wt = np.linalg.solve(Rt, Gt)
-    right = np.vstack([C.T, -B1 @ Dd1.T])
-    Jm = np.block([[A.T, np.zeros((n, n))], [-B1 @ B1.T, -A]]) - right @ Wt
-    Jabs = (np.block([[np.abs(A.T), np.zeros((n, n))], [np.abs(B1) @ np.abs(B1.T), np.abs(A)]])
-            + np.abs(right) @ np.abs(Wt))
+    Jm, Jabs = j_hamiltonian(A, B1, C1, C2, D11, g2)
     Y, why, info = solve_ham(Jm, settings, Jabs)
     schur = info.pop("_schur", None)
     margins["J"] = info
     if Y is None:
         return Feasibility(gamma, False, f"Y_inf Hamiltonian J_inf: {why}", X=X, margins=margins)
     bad, margins["Y_min_eig_rel"] = _psd_fails(Y, info["roundoff"], settings)
-    if bad:
+    if bad and schur is not None:
         info["roundoff"] = reexamine(schur, info["roundoff"])
         bad, margins["Y_min_eig_rel"] = _psd_fails(Y, info["roundoff"], settings)
         info["reexamined"] = True
@@ -239,6 +271,24 @@ def feasibility(N, gamma, settings):
     margins["rho_XY_over_gamma2"] = rho / g2
     if not rho < g2:
         return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
+    F, L = _gains(N, g2, X, Y)
+    return Feasibility(gamma, True, "feasible", X=X, Y=Y, F=F, L=L, margins=margins)
+
+
+def _gains(N, g2, X, Y):
+    """``F = -R^{-1}(D1.^T C1 + B^T X)``, ``L = -(B1 D.1^T + Y C^T) Rt^{-1}`` (ZDG 1996 Thm 17.1)."""
+    A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
+    nw, nu, nz, ny = B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
+    D12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
+    D21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
+    B = np.hstack([B1, B2])
+    C = np.vstack([C1, C2])
+    D1 = np.hstack([D11, D12])
+    Dd1 = np.vstack([D11, D21])
+    R = D1.T @ D1
+    R[:nw, :nw] -= g2 * np.eye(nw)
+    Rt = Dd1 @ Dd1.T
+    Rt[:nz, :nz] -= g2 * np.eye(nz)
     F = -np.linalg.solve(R, D1.T @ C1 + B.T @ X)
     L = -np.linalg.solve(Rt, Dd1 @ B1.T + C @ Y).T
-    return Feasibility(gamma, True, "feasible", X=X, Y=Y, F=F, L=L, margins=margins)
+    return F, L

@@ -1,0 +1,129 @@
+"""Re-examination of a Hamiltonian failure: Newton's method on the Riccati equation itself.
+
+A Hamiltonian ``H = [[Ac0, G], [-Q, -Ac0^T]]`` (``G``, ``Q`` symmetric) is in dom(Ric)
+with ``X = Ric(H)`` if and only if X solves the algebraic Riccati equation
+
+    Res(X) = Ac0^T X + X Ac0 + X G X + Q = 0
+
+and ``Ac0 + G X`` is stable (Zhou-Doyle-Glover 1996, Theorem 13.5 and Sec. 13.2). The
+eigenvalues of H are not needed for that test, and they are what round-off destroys on the
+plants of this field: a weight pole at ``s = -a`` with ``a`` ~ 1e-7 (a near-integrator, or a
+sampled weight pole near z = 1 through the bilinear image) that is unobservable from y
+(a zero of P21) is an eigenvalue of J_inf at ``-a`` for *every* gamma, opposite its mirror
+image ``+a``; forming J_inf from the plant data costs an error of ``eps |J|``, which moves
+a double (W1^2) pair by ``sqrt(eps |J|)`` -- onto the imaginary axis at some levels and
+not at others (tests/stress_synthesis.py, lag1/A=1e-4/W1^2/SKS/dt=1e-3: the gamma-iteration
+stopped at 1.0114 against a verified level 0.99796). The closed-loop matrix
+``Ac0 + G X``, formed from the same data directly, keeps ``-a`` to the data's accuracy.
+
+So a failed Hamiltonian test is re-examined: the n leftmost eigenvalues of H give a
+starting point, Newton's method (Kleinman 1968, doi:10.1109/TAC.1968.1098829; for an
+indefinite G, Benner and Byers 1998, doi:10.1109/9.661075) refines it on the equation
+above, and the result counts only when the residual is at the round-off of its own
+evaluation and ``Ac0 + G X`` is stable with a margin beyond round-off -- a statement about
+the data, not about the Hamiltonian's computed spectrum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+__all__ = ["newton_stabilizing", "leftmost_start"]
+
+_EPS = np.finfo(float).eps
+_MAX_STEPS = 30
+
+
+def leftmost_start(Ham, d):
+    """``X0 = U21 U11^{-1}`` of the invariant subspace of the n leftmost eigenvalues.
+
+    ``Ham`` is the balanced Hamiltonian and ``d`` its balancing (``U -> diag(d) U``).
+    Returns None when the n-th and (n+1)-th real parts coincide (no subspace to choose) or
+    LAPACK cannot reorder.
+    """
+    n = Ham.shape[0] // 2
+    try:
+        re = np.sort(np.linalg.eigvals(Ham).real)
+        if not re[n - 1] < re[n]:
+            return None
+        cut = 0.5 * (re[n - 1] + re[n])
+        T, U, sdim = sla.schur(Ham, output="real", sort=lambda x, y: x < cut, check_finite=False)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if sdim != n:
+        return None
+    U = U * d[:, None]
+    try:
+        X = np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T
+    except np.linalg.LinAlgError:
+        return None
+    return (X + X.T) / 2 if np.all(np.isfinite(X)) else None
+
+
+def newton_stabilizing(Ham, Habs, X0, settings):
+    """The stabilizing solution refined by Newton's method from ``X0``, or None.
+
+    Parameters
+    ----------
+    Ham : (2n, 2n) ndarray
+        The Hamiltonian as formed from the data (not balanced); its blocks are the
+        equation's ``Ac0 = Ham11``, ``G = Ham12``, ``Q = -Ham21``.
+    Habs : (2n, 2n) ndarray or None
+        Entry-by-entry bound of the terms Ham was formed from (its round-off level).
+    X0 : (n, n) ndarray
+
+    Returns
+    -------
+    (X, info) or None
+        ``info`` holds the Newton steps, the closed loop's spectral abscissa relative to
+        its eigenvalue magnitudes, and ``roundoff``: the error level of X from the round-off
+        of the residual, propagated through the Lyapunov operator ``Z -> Ac^T Z + Z Ac``
+        (the Frechet derivative of Res at X; Byers 1985, "Numerical condition of the
+        algebraic Riccati equation", Contemp. Math. 47).
+    """
+    n = Ham.shape[0] // 2
+    A0, G, Q = Ham[:n, :n], _sym(Ham[:n, n:]), _sym(-Ham[n:, :n])
+    Eabs = np.abs(Ham) if Habs is None else np.maximum(Habs, np.abs(Ham))
+    Aa, Ga, Qa = Eabs[:n, :n], Eabs[:n, n:], Eabs[n:, :n]
+    X = _sym(X0)
+    prev = np.inf
+    for step in range(1, _MAX_STEPS + 1):
+        Ac = A0 + G @ X
+        try:
+            D = sla.solve_continuous_lyapunov(Ac.T, -_residual(A0, G, Q, X))
+        except (np.linalg.LinAlgError, ValueError):
+            return None
+        if not np.all(np.isfinite(D)):
+            return None
+        X = _sym(X + D)
+        dn = np.linalg.norm(D, 1)
+        if dn <= 4 * _EPS * np.linalg.norm(X, 1) or (step > 3 and dn >= 0.5 * prev):
+            break
+        prev = dn
+    Ac = A0 + G @ X
+    ax = np.abs(X)
+    bound = _EPS * (ax @ Aa + Aa.T @ ax + ax @ Ga @ ax + Qa) * 4 * (n + 1)
+    res = _residual(A0, G, Q, X)
+    if not np.all(np.abs(res) <= 10 * bound + 4 * _EPS * np.max(np.abs(bound))):
+        return None
+    ev = np.linalg.eigvals(Ac)
+    margin = -ev.real - (settings.axis_rtol * np.abs(ev) + 100 * _EPS * np.linalg.norm(Ac, 1))
+    if not np.all(margin > 0):
+        return None
+    try:
+        err = sla.solve_continuous_lyapunov(Ac.T, -bound)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    level = float(np.linalg.norm(err, 1)) if np.all(np.isfinite(err)) else np.inf
+    rel = float(np.min(-ev.real / np.maximum(np.abs(ev), _EPS * np.linalg.norm(Ac, 1))))
+    return X, {"newton_steps": step, "closed_loop_re_rel": rel, "roundoff": level}
+
+
+def _residual(A0, G, Q, X):
+    XA = X @ A0
+    return _sym(XA + XA.T + X @ G @ X + Q)
+
+
+def _sym(M):
+    return (M + M.T) / 2
