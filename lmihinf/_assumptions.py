@@ -88,15 +88,30 @@ def _on_or_beyond_boundary(lam, dt, scale, settings):
     """
     lam = np.asarray(lam, complex)
     if dt > 0:
-        return np.abs(lam) >= 1.0 - settings.axis_rtol * np.abs(lam) - _DATA_PRECISION
+        return 1.0 - np.abs(lam) ** 2 <= settings.axis_rtol * _circle_scale(lam) + 2 * _DATA_PRECISION
     return lam.real >= -(settings.axis_rtol * np.abs(lam) + _DATA_PRECISION * scale)
 
 
+def _circle_scale(z):
+    """``|z - 1| |z + 1|``: the unit circle's analogue of ``|s|`` in the tests above.
+
+    Under the bilinear map ``s = (z - 1)/(z + 1)`` (which maps the unit circle onto the
+    imaginary axis and preserves stability), ``Re(s) / |s| = (|z|^2 - 1) / (|z - 1| |z + 1|)``
+    (also under ``z -> -z``). So ``1 - |z|^2 <= axis_rtol |z - 1| |z + 1|`` is the continuous
+    test ``-Re(s) <= axis_rtol |s|`` of the same mode: a weight pole at ``s = -1e-5``
+    sampled at 1 ms (z = 1 - 1e-8) is as far from the boundary as the continuous pole (a
+    damping of 1), not ``1e-8`` -- a relative distance ``1 - |z|`` below ``axis_rtol``
+    refused every ZOH-sampled near-integrator of tests/stress_synthesis.py.
+    """
+    return np.abs(z - 1.0) * np.abs(z + 1.0)
+
+
 def _on_boundary(z, dt, settings):
-    """Zeros whose distance from the boundary is below ``axis_rtol`` times their magnitude."""
+    """Zeros whose distance from the boundary is below ``axis_rtol`` times their magnitude
+    (for the unit circle: that of their bilinear image, see :func:`_circle_scale`)."""
     z = np.asarray(z, complex)
     if dt > 0:
-        return np.abs(np.abs(z) - 1.0) <= settings.axis_rtol * np.abs(z)
+        return np.abs(1.0 - np.abs(z) ** 2) <= settings.axis_rtol * _circle_scale(z)
     return np.abs(z.real) <= settings.axis_rtol * np.abs(z)
 
 

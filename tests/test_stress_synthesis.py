@@ -130,14 +130,19 @@ def test_full_family_against_reference(m):
     assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)
 
 
-def test_boundary_mode_to_data_precision_is_an_assumption_not_infeasibility():
-    # a sampled weight pole at z = 1 - 5e-11 that the PBH test computes as |z| = 1, while a
-    # stabilizing gain exists: the Riccati method must not claim "no stabilizing
-    # controller exists" (InfeasibleError) -- the LMI method designs a verified one
+def test_sampled_near_integrator_is_designed_not_refused():
+    # a sampled weight pole at z = 1 - 1e-10 (s = -1e-7 at dt = 1 ms): 1 - |z| is below
+    # axis_rtol, but its bilinear image is as far from the axis as the continuous pole (a
+    # damping of 1), and the mode is resolved at the data's precision. The Riccati method
+    # must neither claim "no stabilizing controller exists" nor refuse the plant: its claim
+    # is the 30-digit norm of its controller and gamma_opt is not above the verified
+    # bisection reference; the LMI method designs a verified controller too
     m = next(m for m in ss.members() if m.key == "lag2/A=1e-08/W1/W2=lead/SKST/dt=0.001/augw")
     pl, P = _plant(m)
-    with pytest.raises(lmihinf.AssumptionError, match="boundary to the data's precision"):
-        lmihinf.hinfsyn(P, method="riccati")
+    r = _riccati(P)
+    assert r.verification.passed
+    assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)
+    assert r.gamma_opt <= ss.reference_gamma(pl).gamma * (1.0 + 1e-8)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", lmihinf.NumericalWarning)
         r = lmihinf.hinfsyn(P, method="lmi")
