@@ -15,7 +15,9 @@ gamma::
 and the central controller is ``K0 = (A^, B^1, C^1, D^11)`` (the parameter Q = 0).
 ``F = [F11; F12; F2]`` and ``L = [L11, L12, L2]`` are partitioned like ``[w1; w2; u]`` and
 ``[z1, z2, y]``. A nonzero D22 is put back by the loop shift ``K = K0 (I + D22 K0)^{-1}``
-(ZDG Sec. 17.2, loop shifting), and the input/output normalization is undone.
+(ZDG Sec. 17.2, loop shifting), and the input/output normalization is undone. D^21 enters
+only through ``D^21^{-1} C^2 = -(C2 + F12)``, which is used as such, and A^ is formed
+without its cancelling terms (:func:`_controller_a`).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._errors import AssumptionError
+from ._hamiltonian import l2_offset
 
 __all__ = ["central_controller"]
 
@@ -33,6 +36,20 @@ def _chol_factor(M, lower):
     if M.size == 0:
         return M
     return sla.cholesky((M + M.T) / 2, lower=lower)
+
+
+def _controller_a(A, B1a, B2, C2, F11, F12, F2, B1h, dB):
+    """``A^ = A + B F + B^1 D^21^{-1} C^2`` without its cancelling terms.
+
+    With ``D^21^{-1} C^2 = -(C2 + F12)``: ``A^ = A + B1a F11 + B2 F2 - B^1 C2 + (B1b - B^1)
+    F12``. As written in ZDG 1996 Thm 17.1, ``B1b F12`` and ``B^1 F12`` cancel (exactly, for
+    an S/KS design: Y_inf = 0, ``B^1 = B1b``) and leave ``eps |B1| |F12|`` in every row that
+    B1 drives -- the weight states, whose block holds a W1^2 double pole at -1e-7 in
+    entries of 1e-15 (tests/stress_synthesis.py's lag2/A=1e-8/W1^2/S/KS: the controller's
+    copy of it moved to -1e-7 +- 2.2e-7 j and no backoff gave a verified controller).
+    ``dB = B1b - B^1`` is formed in closed form, so the weight block of A^ is that of A.
+    """
+    return A + B1a @ F11 + B2 @ F2 - B1h @ C2 + dB @ F12
 
 
 def central_controller(N, feas, settings):
@@ -59,24 +76,25 @@ def central_controller(N, feas, settings):
     if r > 0:
         G1 = g2 * np.eye(r) - D1111 @ D1111.T                     # gamma^2 I - D1111 D1111^T
         D11h = -D1121 @ D1111.T @ np.linalg.solve(G1, D1112) - D1122
-        D21h = _chol_factor(np.eye(ny) - D1112.T @ np.linalg.solve(G1, D1112), lower=False)
     else:
         D11h = -D1122
-        D21h = np.eye(ny)
     if c > 0:
         G2 = g2 * np.eye(c) - D1111.T @ D1111
         D12h = _chol_factor(np.eye(nu) - D1121 @ np.linalg.solve(G2, D1121.T), lower=True)
     else:
         D12h = np.eye(nu)
-    F12, F2 = F[nw - ny:nw], F[nw:]
-    L12, L2 = L[:, nz - nu:nz], L[:, nz:]
+    F11, F12, F2 = F[:c], F[c:nw], F[nw:]
+    L12 = L[:, nz - nu:nz]
     Zinv = np.eye(n) - (Y @ X) / g2
     B2h = np.linalg.solve(Zinv, (B2 + L12) @ D12h)
-    C2h = -D21h @ (C2 + F12)
-    B1h = -np.linalg.solve(Zinv, L2) + B2h @ np.linalg.solve(D12h, D11h)
-    D21h_inv_C2h = np.linalg.solve(D21h, C2h)
-    C1h = F2 + D11h @ D21h_inv_C2h
-    Ah = A + np.hstack([B1, B2]) @ F + B1h @ D21h_inv_C2h
+    # B1b - B^1 = Z (B1b + L2 - gamma^-2 Y X B1b) - B^2 D^12^{-1} D^11, with B1b + L2 in
+    # closed form (._hamiltonian.l2_offset): see _controller_a
+    B1b = B1[:, c:]
+    dB = (np.linalg.solve(Zinv, l2_offset(B1, N.C1, C2, N.D11, Y, g2) - Y @ (X @ B1b) / g2)
+          - B2h @ np.linalg.solve(D12h, D11h))
+    B1h = B1b - dB
+    C1h = F2 - D11h @ (C2 + F12)           # D^21^{-1} C^2 = -(C2 + F12)
+    Ah = _controller_a(A, B1[:, :c], B2, C2, F11, F12, F2, B1h, dB)
     Ak, Bk, Ck, Dk = Ah, B1h, C1h, D11h
     D22 = N.D22
     if np.any(D22):

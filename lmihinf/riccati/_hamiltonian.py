@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["j_hamiltonian"]
+__all__ = ["j_hamiltonian", "l2_offset"]
 
 
 def j_hamiltonian(A, B1, C1, C2, D11, g2):
@@ -62,3 +62,27 @@ def j_hamiltonian(A, B1, C1, C2, D11, g2):
     Qabs = g2 * a(B1a) @ a(MB)
     Jabs = np.block([[Ayabs.T, Gabs], [Qabs, Ayabs]])
     return J, Jabs
+
+
+def l2_offset(B1, C1, C2, D11, Y, g2):
+    """``B1b + L2`` in closed form: L2, the y-columns of ``L = -(B1 D.1^T + Y C^T) Rt^{-1}``.
+
+    By the block inversion above, ``(B1 D.1^T Rt^{-1})_y = B1b + B1a M^{-1} D11a^T D11b`` and
+    ``(C^T Rt^{-1})_y = C2^T + Ct^T N^{-1} D11b``, so::
+
+        B1b + L2 = -(B1a M^{-1} D11a^T D11b + Y (C2^T + Ct^T N^{-1} D11b))
+
+    -- exactly 0 for an S/KS design with Y_inf = 0, where the generic solve leaves
+    ``eps |B1|``. The central controller needs this difference, not L2 (:mod:`._central`).
+    """
+    ny, nw = C2.shape[0], B1.shape[1]
+    c = nw - ny
+    D11a, D11b = D11[:, :c], D11[:, c:]
+    B1a = B1[:, :c]
+    Ct = C1 - D11b @ C2
+    Nm = g2 * np.eye(D11.shape[0]) - D11a @ D11a.T
+    out = Y @ (C2.T + Ct.T @ np.linalg.solve(Nm, D11b))
+    if c:
+        M = g2 * np.eye(c) - D11a.T @ D11a
+        out = out + B1a @ np.linalg.solve(M, D11a.T @ D11b)
+    return -out

@@ -88,6 +88,7 @@ def newton_stabilizing(Ham, Habs, X0, settings):
     Aa, Ga, Qa = Eabs[:n, :n], Eabs[:n, n:], Eabs[n:, :n]
     X = _sym(X0)
     prev = np.inf
+    scale = np.linalg.norm(X, 1)   # the iterates' size: X -> 0 converges only relative to it
     for step in range(1, _MAX_STEPS + 1):
         Ac = A0 + G @ X
         try:
@@ -98,14 +99,20 @@ def newton_stabilizing(Ham, Habs, X0, settings):
             return None
         X = _sym(X + D)
         dn = np.linalg.norm(D, 1)
-        if dn <= 4 * _EPS * np.linalg.norm(X, 1) or (step > 3 and dn >= 0.5 * prev):
+        scale = max(scale, np.linalg.norm(X, 1))
+        if dn <= 4 * _EPS * scale or (step > 3 and dn >= 0.5 * prev):
             break
         prev = dn
     Ac = A0 + G @ X
     ax = np.abs(X)
+    # the round-off of evaluating Res(X) from data known to Eabs: entry by entry for the
+    # error level of X below, normwise for the acceptance (a Lyapunov solve is backward
+    # stable normwise, not entry by entry: Y_inf -> 0 has entries of any magnitude)
     bound = _EPS * (ax @ Aa + Aa.T @ ax + ax @ Ga @ ax + Qa) * 4 * (n + 1)
     res = _residual(A0, G, Q, X)
-    if not np.all(np.abs(res) <= 10 * bound + 4 * _EPS * np.max(np.abs(bound))):
+    # the last step's own Lyapunov solve leaves eps ||Ac|| ||D|| (backward stability)
+    solve = _EPS * (np.linalg.norm(Aa, 1) + np.linalg.norm(Ga, 1) * np.linalg.norm(X, 1)) * dn
+    if not np.linalg.norm(res, 1) <= 25 * (n + 1) * (np.linalg.norm(bound, 1) + solve):
         return None
     ev = np.linalg.eigvals(Ac)
     margin = -ev.real - (settings.axis_rtol * np.abs(ev) + 100 * _EPS * np.linalg.norm(Ac, 1))
@@ -115,7 +122,11 @@ def newton_stabilizing(Ham, Habs, X0, settings):
         err = sla.solve_continuous_lyapunov(Ac.T, -bound)
     except (np.linalg.LinAlgError, ValueError):
         return None
-    level = float(np.linalg.norm(err, 1)) if np.all(np.isfinite(err)) else np.inf
+    # X is not known better than the last correction, nor than the rounding of the updates
+    # X + D at the iterates' largest size (Y_inf -> 0 from a Schur noise of 1e-15: the
+    # iterates shrink to noise of either sign around 0)
+    level = (max(float(np.linalg.norm(err, 1)), dn, 4 * _EPS * scale)
+             if np.all(np.isfinite(err)) else np.inf)
     rel = float(np.min(-ev.real / np.maximum(np.abs(ev), _EPS * np.linalg.norm(Ac, 1))))
     return X, {"newton_steps": step, "closed_loop_re_rel": rel, "roundoff": level}
 

@@ -69,7 +69,28 @@ def solve_ham(Ham, settings, Habs=None):
     if X is None and why in _SPECTRUM_FAILURES:
         X, info = _newton_reexamine(Ham, Habs, info, settings)
         why = "ok" if X is not None else why
+    elif X is not None and info["roundoff"] > settings.riccati_psd_rtol * np.linalg.norm(X, 1):
+        X, info = _refine(Ham, Habs, X, info, settings)
     return X, why, info
+
+
+def _refine(Ham, Habs, X, info, settings):
+    """Newton refinement of a Schur solution known only to worse than ``riccati_psd_rtol``.
+
+    ``X = U21 U11^{-1}`` loses ``1/rcond(U11)`` digits: Y_inf of an S/KS design is 0, but
+    with U11 of reciprocal condition 1e-12 (a W1^2 weight at s = -1e-7 beside plant poles
+    at -1e2) the Schur solution is noise of order 0.1, its sign undecided and the central
+    controller built from it fails verification. Newton's method on the Riccati equation
+    (:mod:`._newton`) removes that noise; its own error level replaces the Schur one. The
+    Schur solution is kept when Newton does not converge to a stabilizing solution.
+    """
+    out = newton_stabilizing(Ham, Habs, X, settings)
+    if out is None:
+        return X, info
+    X, ninfo = out
+    info = {k: v for k, v in info.items() if k != "_schur"}
+    info.update(ninfo, refined=True)
+    return X, info
 
 
 # failures decided by the computed spectrum of H alone: re-examined on the Riccati equation
@@ -292,3 +313,4 @@ def _gains(N, g2, X, Y):
     F = -np.linalg.solve(R, D1.T @ C1 + B.T @ X)
     L = -np.linalg.solve(Rt, Dd1 @ B1.T + C @ Y).T
     return F, L
+
