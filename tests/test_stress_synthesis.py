@@ -89,9 +89,11 @@ def test_singular_member_gets_a_specific_exception(m):
 
 
 @pytest.mark.xfail(strict=True, reason="known: W1^2 (double weight pole at -1e-3) gives "
-                   "gamma_opt 2.044008 as augw builds it and 2.043696 after a similarity "
-                   "(relative 1.5e-4); the Riccati sign tests near the optimum are resolved "
-                   "differently in the two balancings")
+                   "gamma_opt 2.0440080 as augw builds it and 2.0439978 after a similarity "
+                   "(relative 5e-6; was 2.043696, 1.5e-4, before the sign test by the subspace "
+                   "inertia); in the similar realization the sign of X_inf just below the optimum "
+                   "is not resolved at the stable subspace's precision (error level 1e-9 of "
+                   "||U11^T U21|| against a crossing eigenvalue of -3e-10)")
 def test_squared_weight_same_optimum_in_two_realizations():
     a = ss.Member("lag3", 1e-4, True, "const", "SKS", 0.0, "augw")
     b = ss.Member("lag3", 1e-4, True, "const", "SKS", 0.0, "similar")

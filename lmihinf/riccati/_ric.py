@@ -161,6 +161,7 @@ def _solve_schur(Ham, settings, Habs):
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n}", info
     info["_schur"] = (T, U, d, Habs)   # kept for reexamine(); not part of the reported margins
+    info["inertia"] = _subspace_inertia(U, d)
     U = U * d[:, None]
     U11, U21 = U[:n, :n], U[n:, :n]
     lu = sla.lu_factor(U11, check_finite=False)
@@ -231,6 +232,43 @@ def reexamine(schur, floor):
     return max(floor, float(level))
 
 
+def _subspace_inertia(U, d):
+    """``(min eig(M) / ||M||, error level / ||M||)`` of ``M = U11^T U21`` (unbalanced basis).
+
+    ``U11^T X U11 = U11^T U21`` for ``X = U21 U11^{-1}``: by Sylvester's law of inertia X >= 0
+    if and only if the symmetric M >= 0 (U11 invertible), and M is formed from the orthonormal
+    Schur basis without inverting U11 -- the symmetric form of the sign test. Near the
+    boundary where X escapes to infinity (U11 singular), X's eigenvalue jumps from +inf to
+    -inf while M's passes smoothly through 0. The error level is that of the subspace: the
+    asymmetry of M (an exact stable subspace is Lagrangian, M symmetric) plus round-off of
+    the product. Measured on tests/stress_synthesis.py's lag3/A=1e-4/W1^2/S/KS in its
+    similar realization: at gamma = 2.04385 X had min eig -1.7e8 but an error level of 3e8
+    (so the X test passed it; the central controller there destabilizes the loop), while
+    M's min eig -6.9e-9 is resolved against its error level 6e-10; both realizations put
+    the sign change of M between 2.04400 and 2.04401 (verified reference level 2.0440211).
+    """
+    n = U.shape[0] // 2
+    Ub = U * d[:, None]
+    M = Ub[:n, :n].T @ Ub[n:, :n]
+    ev = np.linalg.eigvalsh((M + M.T) / 2)
+    # relative to the size of the product's terms, not to M itself (X = 0: M is noise)
+    scale = float(np.linalg.norm(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n]), 2)) if n else 0.0
+    if not scale > 0:
+        return 0.0, np.inf
+    tol = 10 * np.linalg.norm(M - M.T, 2) + 100 * n * _EPS * scale
+    return float(ev[0] / scale), float(tol / scale)
+
+
+def _sign_resolved(info):
+    """True / False when the subspace inertia decides X >= 0 at its error level, else None."""
+    m, tol = info.get("inertia", (0.0, np.inf))
+    if m > tol:
+        return True
+    if m < -tol:
+        return False
+    return None
+
+
 def _psd_fails(X, floor, settings):
     """True when X has an eigenvalue below -(riccati_psd_rtol ||X|| + round-off level)."""
     ev = np.linalg.eigvalsh(X)
@@ -239,6 +277,31 @@ def _psd_fails(X, floor, settings):
     nrm = float(np.max(np.abs(ev)))
     rel = float(ev[0] / max(nrm, floor, np.finfo(float).tiny))
     return bool(ev[0] < -(settings.riccati_psd_rtol * nrm + floor)), rel
+
+
+def _sign_test(X, info, schur, ham, settings):
+    """``(X fails X >= 0, min eig(X) / ||X||)``: decided by the subspace inertia
+    (:func:`_subspace_inertia`) when it is resolved; else by the eigenvalues of X refined by
+    Newton's method at its own error level (:mod:`._newton`) when it converges; else by
+    those of X at its round-off level, re-examined at the data's precision
+    (:func:`reexamine`) before a failure counts."""
+    bad, rel = _psd_fails(X, info["roundoff"], settings)
+    if info.get("refined") or info.get("newton") == "accepted":
+        return bad, rel              # X from Newton's method, at its own error level
+    resolved = _sign_resolved(info)
+    if resolved is not None:
+        info["sign_by_inertia"] = True
+        return not resolved, rel
+    if schur is not None:
+        out = newton_stabilizing(*ham, X, settings)
+        if out is not None:
+            info["sign_by_newton"] = True
+            return _psd_fails(out[0], out[1]["roundoff"], settings)
+    if bad and schur is not None:
+        info["roundoff"] = reexamine(schur, info["roundoff"])
+        bad, rel = _psd_fails(X, info["roundoff"], settings)
+        info["reexamined"] = True
+    return bad, rel
 
 
 def feasibility(N, gamma, settings):
@@ -264,11 +327,7 @@ def feasibility(N, gamma, settings):
     margins["H"] = info
     if X is None:
         return Feasibility(gamma, False, f"X_inf Hamiltonian H_inf: {why}", margins=margins)
-    bad, margins["X_min_eig_rel"] = _psd_fails(X, info["roundoff"], settings)
-    if bad and schur is not None:   # re-examined at the data's precision before it counts as infeasible
-        info["roundoff"] = reexamine(schur, info["roundoff"])
-        bad, margins["X_min_eig_rel"] = _psd_fails(X, info["roundoff"], settings)
-        info["reexamined"] = True
+    bad, margins["X_min_eig_rel"] = _sign_test(X, info, schur, (Hm, Habs), settings)
     if bad:
         return Feasibility(gamma, False, "X_inf not positive semidefinite", X=X, margins=margins)
     # Y Riccati (dual)
@@ -278,11 +337,7 @@ def feasibility(N, gamma, settings):
     margins["J"] = info
     if Y is None:
         return Feasibility(gamma, False, f"Y_inf Hamiltonian J_inf: {why}", X=X, margins=margins)
-    bad, margins["Y_min_eig_rel"] = _psd_fails(Y, info["roundoff"], settings)
-    if bad and schur is not None:
-        info["roundoff"] = reexamine(schur, info["roundoff"])
-        bad, margins["Y_min_eig_rel"] = _psd_fails(Y, info["roundoff"], settings)
-        info["reexamined"] = True
+    bad, margins["Y_min_eig_rel"] = _sign_test(Y, info, schur, (Jm, Jabs), settings)
     if bad:
         return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
     # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
