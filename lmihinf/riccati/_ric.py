@@ -233,7 +233,8 @@ def reexamine(schur, floor):
 
 
 def _subspace_inertia(U, d):
-    """``(min eig(M) / ||M||, error level / ||M||)`` of ``M = U11^T U21`` (unbalanced basis).
+    """``(min eig(M), error level)`` of ``M = U11^T U21`` (unbalanced basis), both relative to
+    ``|| |U11|^T |U21| ||``.
 
     ``U11^T X U11 = U11^T U21`` for ``X = U21 U11^{-1}``: by Sylvester's law of inertia X >= 0
     if and only if the symmetric M >= 0 (U11 invertible), and M is formed from the orthonormal
@@ -281,10 +282,9 @@ def _psd_fails(X, floor, settings):
 
 def _sign_test(X, info, schur, ham, settings):
     """``(X fails X >= 0, min eig(X) / ||X||)``: decided by the subspace inertia
-    (:func:`_subspace_inertia`) when it is resolved; else by the eigenvalues of X refined by
-    Newton's method at its own error level (:mod:`._newton`) when it converges; else by
-    those of X at its round-off level, re-examined at the data's precision
-    (:func:`reexamine`) before a failure counts."""
+    (:func:`_subspace_inertia`) when it is resolved; else by the eigenvalues of X at its
+    round-off level, a failure re-examined first on X refined by Newton's method at its
+    own error level (:mod:`._newton`), then at the data's precision (:func:`reexamine`)."""
     bad, rel = _psd_fails(X, info["roundoff"], settings)
     if info.get("refined") or info.get("newton") == "accepted":
         return bad, rel              # X from Newton's method, at its own error level
@@ -292,16 +292,15 @@ def _sign_test(X, info, schur, ham, settings):
     if resolved is not None:
         info["sign_by_inertia"] = True
         return not resolved, rel
-    if schur is not None:
-        out = newton_stabilizing(*ham, X, settings)
-        if out is not None:
-            info["sign_by_newton"] = True
-            return _psd_fails(out[0], out[1]["roundoff"], settings)
-    if bad and schur is not None:
-        info["roundoff"] = reexamine(schur, info["roundoff"])
-        bad, rel = _psd_fails(X, info["roundoff"], settings)
-        info["reexamined"] = True
-    return bad, rel
+    if not bad or schur is None:
+        return bad, rel
+    out = newton_stabilizing(*ham, X, settings)
+    if out is not None:
+        info["sign_by_newton"] = True
+        return _psd_fails(out[0], out[1]["roundoff"], settings)
+    info["roundoff"] = reexamine(schur, info["roundoff"])
+    info["reexamined"] = True
+    return _psd_fails(X, info["roundoff"], settings)
 
 
 def feasibility(N, gamma, settings):
