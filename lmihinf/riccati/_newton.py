@@ -1,4 +1,4 @@
-"""Re-examination of a Hamiltonian failure: Newton's method on the Riccati equation itself.
+"""Refinement of a Riccati solution: Newton's method on the Riccati equation itself.
 
 A Hamiltonian ``H = [[Ac0, G], [-Q, -Ac0^T]]`` (``G``, ``Q`` symmetric) is in dom(Ric)
 with ``X = Ric(H)`` if and only if X solves the algebraic Riccati equation
@@ -6,22 +6,17 @@ with ``X = Ric(H)`` if and only if X solves the algebraic Riccati equation
     Res(X) = Ac0^T X + X Ac0 + X G X + Q = 0
 
 and ``Ac0 + G X`` is stable (Zhou-Doyle-Glover 1996, Theorem 13.5 and Sec. 13.2). The
-eigenvalues of H are not needed for that test, and they are what round-off destroys on the
-plants of this field: a weight pole at ``s = -a`` with ``a`` ~ 1e-7 (a near-integrator, or a
-sampled weight pole near z = 1 through the bilinear image) that is unobservable from y
-(a zero of P21) is an eigenvalue of J_inf at ``-a`` for *every* gamma, opposite its mirror
-image ``+a``; forming J_inf from the plant data costs an error of ``eps |J|``, which moves
-a double (W1^2) pair by ``sqrt(eps |J|)`` -- onto the imaginary axis at some levels and
-not at others (tests/stress_synthesis.py, lag1/A=1e-4/W1^2/SKS/dt=1e-3: the gamma-iteration
-stopped at 1.0114 against a verified level 0.99796). The closed-loop matrix
-``Ac0 + G X``, formed from the same data directly, keeps ``-a`` to the data's accuracy.
-
-So a failed Hamiltonian test is re-examined: the n leftmost eigenvalues of H give a
-starting point, Newton's method (Kleinman 1968, doi:10.1109/TAC.1968.1098829; for an
-indefinite G, Benner and Byers 1998, doi:10.1109/9.661075) refines it on the equation
-above, and the result counts only when the residual is at the round-off of its own
-evaluation and ``Ac0 + G X`` is stable with a margin beyond round-off -- a statement about
-the data, not about the Hamiltonian's computed spectrum.
+Schur solution ``X = U21 U11^{-1}`` loses ``1/rcond(U11)`` digits; Newton's method
+(Kleinman 1968, doi:10.1109/TAC.1968.1098829; for an indefinite G, Benner and Byers 1998,
+doi:10.1109/9.661075) started from it restores X to the accuracy the equation's data allow,
+and the result counts only when the residual is at the round-off of its own evaluation and
+``Ac0 + G X``, formed from the data, is stable with a margin beyond round-off. Measured on
+tests/stress_synthesis.py: Y_inf of the S/KS designs is 0 (J_inf's constant term vanishes,
+see :mod:`._hamiltonian`), but with U11 of reciprocal condition 1e-12 (a W1^2 weight at
+-1e-7) the Schur Y_inf is noise of order 0.1 (relative to its error level); refined, it is
+0 to 1e-28. (Starting Newton from the n leftmost eigenvalues after a Hamiltonian spectrum
+failure was tried too: 38 attempts over 235 members, none converged, so that path is not
+kept.)
 """
 
 from __future__ import annotations
@@ -29,36 +24,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["newton_stabilizing", "leftmost_start"]
+__all__ = ["newton_stabilizing"]
 
 _EPS = np.finfo(float).eps
 _MAX_STEPS = 30
-
-
-def leftmost_start(Ham, d):
-    """``X0 = U21 U11^{-1}`` of the invariant subspace of the n leftmost eigenvalues.
-
-    ``Ham`` is the balanced Hamiltonian and ``d`` its balancing (``U -> diag(d) U``).
-    Returns None when the n-th and (n+1)-th real parts coincide (no subspace to choose) or
-    LAPACK cannot reorder.
-    """
-    n = Ham.shape[0] // 2
-    try:
-        re = np.sort(np.linalg.eigvals(Ham).real)
-        if not re[n - 1] < re[n]:
-            return None
-        cut = 0.5 * (re[n - 1] + re[n])
-        T, U, sdim = sla.schur(Ham, output="real", sort=lambda x, y: x < cut, check_finite=False)
-    except (np.linalg.LinAlgError, ValueError):
-        return None
-    if sdim != n:
-        return None
-    U = U * d[:, None]
-    try:
-        X = np.linalg.solve(U[:n, :n].T, U[n:, :n].T).T
-    except np.linalg.LinAlgError:
-        return None
-    return (X + X.T) / 2 if np.all(np.isfinite(X)) else None
 
 
 def newton_stabilizing(Ham, Habs, X0, settings):

@@ -29,7 +29,7 @@ import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
 from ._hamiltonian import j_hamiltonian
-from ._newton import leftmost_start, newton_stabilizing
+from ._newton import newton_stabilizing
 
 __all__ = ["Feasibility", "feasibility", "solve_ham", "reexamine"]
 
@@ -66,10 +66,7 @@ def solve_ham(Ham, settings, Habs=None):
     if n == 0:
         return np.zeros((0, 0)), "ok", {"roundoff": 0.0}
     X, why, info = _solve_schur(Ham, settings, Habs)
-    if X is None and why in _SPECTRUM_FAILURES:
-        X, info = _newton_reexamine(Ham, Habs, info, settings)
-        why = "ok" if X is not None else why
-    elif X is not None and info["roundoff"] > settings.riccati_psd_rtol * np.linalg.norm(X, 1):
+    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * np.linalg.norm(X, 1):
         X, info = _refine(Ham, Habs, X, info, settings)
     return X, why, info
 
@@ -93,46 +90,6 @@ def _refine(Ham, Habs, X, info, settings):
     return X, info
 
 
-# failures decided by the computed spectrum of H alone: re-examined on the Riccati equation
-_AXIS = "eigenvalues on the imaginary axis"
-_REORDER = _AXIS + " (Schur reordering failed)"
-_SPECTRUM_FAILURES = (_AXIS, _REORDER)
-
-
-def _newton_reexamine(Ham, Habs, info, settings):
-    """``(X, info)`` from :func:`._newton.newton_stabilizing` after a spectrum failure.
-
-    The n leftmost eigenvalues of the (balanced) Hamiltonian give the start; X counts only
-    when it solves the Riccati equation to round-off with a stable closed loop formed from
-    the data (ZDG 1996 Thm 13.5), see :mod:`._newton`. Returns ``(None, info)`` otherwise.
-    """
-    Hb, (d, _) = matrix_balance(Ham, permute=False, separate=True)
-    out = None
-    for X0 in _starts(Ham, Hb, d):
-        out = newton_stabilizing(Ham, Habs, X0, settings)
-        if out is not None:
-            break
-    info = dict(info, newton="failed" if out is None else "accepted")
-    if out is None:
-        return None, info
-    X, ninfo = out
-    info.update(ninfo, reexamined=True, asymmetry=0.0)
-    return X, info
-
-
-def _starts(Ham, Hb, d):
-    """Starting points for Newton's method: the subspace of the n leftmost eigenvalues of H,
-    then ``X0 = 0`` when ``Ham11`` is stable (Kleinman's start: J_inf of a plant whose weight
-    poles are zeros of P21 has Y_inf ~ 0, and a conjugate pair computed on the axis leaves no
-    n leftmost eigenvalues to choose)."""
-    n = Ham.shape[0] // 2
-    X0 = leftmost_start(Hb, d)
-    if X0 is not None:
-        yield X0
-    if np.all(np.linalg.eigvals(Ham[:n, :n]).real < 0):
-        yield np.zeros((n, n))
-
-
 def _solve_schur(Ham, settings, Habs):
     """:func:`solve_ham` by the ordered Schur form alone (Laub 1979)."""
     n = Ham.shape[0] // 2
@@ -143,7 +100,7 @@ def _solve_schur(Ham, settings, Habs):
         T, U, sdim = sla.schur(Ham, output="real", sort="lhp", check_finite=False)
     except np.linalg.LinAlgError:
         # LAPACK's reordering moved eigenvalues across the axis: they sit (numerically) on it
-        return None, _REORDER, {}
+        return None, "eigenvalues on the imaginary axis (Schur reordering failed)", {}
     # LAPACK's standardized quasi-triangular form: diag(T) holds the real parts
     re = np.diag(T)
     hnorm = np.linalg.norm(Ham, 1)
@@ -157,7 +114,7 @@ def _solve_schur(Ham, settings, Habs):
     min_re = float(np.min(mod / np.maximum(absl, _EPS * hnorm))) if n else 1.0
     info = {"min_abs_re_rel": min_re}
     if np.any(mod <= axis_tol):
-        return None, _AXIS, info
+        return None, "eigenvalues on the imaginary axis", info
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n}", info
     info["_schur"] = (T, U, d, Habs)   # kept for reexamine(); not part of the reported margins
@@ -280,13 +237,13 @@ def _psd_fails(X, floor, settings):
     return bool(ev[0] < -(settings.riccati_psd_rtol * nrm + floor)), rel
 
 
-def _sign_test(X, info, schur, ham, settings):
+def _sign_test(X, info, schur, settings):
     """``(X fails X >= 0, min eig(X) / ||X||)``: decided by the subspace inertia
     (:func:`_subspace_inertia`) when it is resolved; else by the eigenvalues of X at its
-    round-off level, a failure re-examined first on X refined by Newton's method at its
-    own error level (:mod:`._newton`), then at the data's precision (:func:`reexamine`)."""
+    round-off level (Newton's, for a refined X), a failure re-examined at the data's
+    precision (:func:`reexamine`)."""
     bad, rel = _psd_fails(X, info["roundoff"], settings)
-    if info.get("refined") or info.get("newton") == "accepted":
+    if info.get("refined"):
         return bad, rel              # X from Newton's method, at its own error level
     resolved = _sign_resolved(info)
     if resolved is not None:
@@ -294,10 +251,6 @@ def _sign_test(X, info, schur, ham, settings):
         return not resolved, rel
     if not bad or schur is None:
         return bad, rel
-    out = newton_stabilizing(*ham, X, settings)
-    if out is not None:
-        info["sign_by_newton"] = True
-        return _psd_fails(out[0], out[1]["roundoff"], settings)
     info["roundoff"] = reexamine(schur, info["roundoff"])
     info["reexamined"] = True
     return _psd_fails(X, info["roundoff"], settings)
@@ -326,7 +279,7 @@ def feasibility(N, gamma, settings):
     margins["H"] = info
     if X is None:
         return Feasibility(gamma, False, f"X_inf Hamiltonian H_inf: {why}", margins=margins)
-    bad, margins["X_min_eig_rel"] = _sign_test(X, info, schur, (Hm, Habs), settings)
+    bad, margins["X_min_eig_rel"] = _sign_test(X, info, schur, settings)
     if bad:
         return Feasibility(gamma, False, "X_inf not positive semidefinite", X=X, margins=margins)
     # Y Riccati (dual)
@@ -336,7 +289,7 @@ def feasibility(N, gamma, settings):
     margins["J"] = info
     if Y is None:
         return Feasibility(gamma, False, f"Y_inf Hamiltonian J_inf: {why}", X=X, margins=margins)
-    bad, margins["Y_min_eig_rel"] = _sign_test(Y, info, schur, (Jm, Jabs), settings)
+    bad, margins["Y_min_eig_rel"] = _sign_test(Y, info, schur, settings)
     if bad:
         return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
     # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
