@@ -28,6 +28,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
+from ._hamiltonian import j_hamiltonian
+from ._newton import newton_stabilizing
 
 __all__ = ["Feasibility", "feasibility", "solve_ham", "reexamine"]
 
@@ -63,6 +65,34 @@ def solve_ham(Ham, settings, Habs=None):
     n = Ham.shape[0] // 2
     if n == 0:
         return np.zeros((0, 0)), "ok", {"roundoff": 0.0}
+    X, why, info = _solve_schur(Ham, settings, Habs)
+    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * np.linalg.norm(X, 1):
+        X, info = _refine(Ham, Habs, X, info, settings)
+    return X, why, info
+
+
+def _refine(Ham, Habs, X, info, settings):
+    """Newton refinement of a Schur solution known only to worse than ``riccati_psd_rtol``.
+
+    ``X = U21 U11^{-1}`` loses ``1/rcond(U11)`` digits: Y_inf of an S/KS design is 0, but
+    with U11 of reciprocal condition 1e-12 (a W1^2 weight at s = -1e-7 beside plant poles
+    at -1e2) the Schur solution is noise of order 0.1, its sign undecided and the central
+    controller built from it fails verification. Newton's method on the Riccati equation
+    (:mod:`._newton`) removes that noise; its own error level replaces the Schur one. The
+    Schur solution is kept when Newton does not converge to a stabilizing solution.
+    """
+    out = newton_stabilizing(Ham, Habs, X, settings)
+    if out is None:
+        return X, info
+    X, ninfo = out
+    info = {k: v for k, v in info.items() if k != "_schur"}
+    info.update(ninfo, refined=True)
+    return X, info
+
+
+def _solve_schur(Ham, settings, Habs):
+    """:func:`solve_ham` by the ordered Schur form alone (Laub 1979)."""
+    n = Ham.shape[0] // 2
     # diagonal balancing (exact powers of 2): the blocks of a Hamiltonian differ in scale by
     # 1/gamma^2 for small gamma; the stable subspace basis U becomes diag(d)^{-1} U
     Ham, (d, _) = matrix_balance(Ham, permute=False, separate=True)
@@ -88,6 +118,7 @@ def solve_ham(Ham, settings, Habs=None):
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n}", info
     info["_schur"] = (T, U, d, Habs)   # kept for reexamine(); not part of the reported margins
+    info["inertia"] = _subspace_inertia(U, d)
     U = U * d[:, None]
     U11, U21 = U[:n, :n], U[n:, :n]
     lu = sla.lu_factor(U11, check_finite=False)
@@ -158,6 +189,44 @@ def reexamine(schur, floor):
     return max(floor, float(level))
 
 
+def _subspace_inertia(U, d):
+    """``(min eig(M), error level)`` of ``M = U11^T U21`` (unbalanced basis), both relative to
+    ``|| |U11|^T |U21| ||``.
+
+    ``U11^T X U11 = U11^T U21`` for ``X = U21 U11^{-1}``: by Sylvester's law of inertia X >= 0
+    if and only if the symmetric M >= 0 (U11 invertible), and M is formed from the orthonormal
+    Schur basis without inverting U11 -- the symmetric form of the sign test. Near the
+    boundary where X escapes to infinity (U11 singular), X's eigenvalue jumps from +inf to
+    -inf while M's passes smoothly through 0. The error level is that of the subspace: the
+    asymmetry of M (an exact stable subspace is Lagrangian, M symmetric) plus round-off of
+    the product. Measured on tests/stress_synthesis.py's lag3/A=1e-4/W1^2/S/KS in its
+    similar realization: at gamma = 2.04385 X had min eig -1.7e8 but an error level of 3e8
+    (so the X test passed it; the central controller there destabilizes the loop), while
+    M's min eig -6.9e-9 is resolved against its error level 6e-10; both realizations put
+    the sign change of M between 2.04400 and 2.04401 (verified reference level 2.0440211).
+    """
+    n = U.shape[0] // 2
+    Ub = U * d[:, None]
+    M = Ub[:n, :n].T @ Ub[n:, :n]
+    ev = np.linalg.eigvalsh((M + M.T) / 2)
+    # relative to the size of the product's terms, not to M itself (X = 0: M is noise)
+    scale = float(np.linalg.norm(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n]), 2)) if n else 0.0
+    if not scale > 0:
+        return 0.0, np.inf
+    tol = 10 * np.linalg.norm(M - M.T, 2) + 100 * n * _EPS * scale
+    return float(ev[0] / scale), float(tol / scale)
+
+
+def _sign_resolved(info):
+    """True / False when the subspace inertia decides X >= 0 at its error level, else None."""
+    m, tol = info.get("inertia", (0.0, np.inf))
+    if m > tol:
+        return True
+    if m < -tol:
+        return False
+    return None
+
+
 def _psd_fails(X, floor, settings):
     """True when X has an eigenvalue below -(riccati_psd_rtol ||X|| + round-off level)."""
     ev = np.linalg.eigvalsh(X)
@@ -166,6 +235,25 @@ def _psd_fails(X, floor, settings):
     nrm = float(np.max(np.abs(ev)))
     rel = float(ev[0] / max(nrm, floor, np.finfo(float).tiny))
     return bool(ev[0] < -(settings.riccati_psd_rtol * nrm + floor)), rel
+
+
+def _sign_test(X, info, schur, settings):
+    """``(X fails X >= 0, min eig(X) / ||X||)``: decided by the subspace inertia
+    (:func:`_subspace_inertia`) when it is resolved; else by the eigenvalues of X at its
+    round-off level (Newton's, for a refined X), a failure re-examined at the data's
+    precision (:func:`reexamine`)."""
+    bad, rel = _psd_fails(X, info["roundoff"], settings)
+    if info.get("refined"):
+        return bad, rel              # X from Newton's method, at its own error level
+    resolved = _sign_resolved(info)
+    if resolved is not None:
+        info["sign_by_inertia"] = True
+        return not resolved, rel
+    if not bad or schur is None:
+        return bad, rel
+    info["roundoff"] = reexamine(schur, info["roundoff"])
+    info["reexamined"] = True
+    return _psd_fails(X, info["roundoff"], settings)
 
 
 def feasibility(N, gamma, settings):
@@ -184,6 +272,41 @@ def feasibility(N, gamma, settings):
     if not gamma > N.parrott * (1 + settings.riccati_psd_rtol):
         return Feasibility(gamma, False, "gamma <= Parrott lower bound from D11", margins=margins)
     g2 = gamma * gamma
+    # X Riccati: H_inf is J_inf of the dual data, both formed without cancellation (._hamiltonian)
+    Hm, Habs = j_hamiltonian(A.T, C1.T, B1.T, B2.T, D11.T, g2)
+    X, why, info = solve_ham(Hm, settings, Habs)
+    schur = info.pop("_schur", None)
+    margins["H"] = info
+    if X is None:
+        return Feasibility(gamma, False, f"X_inf Hamiltonian H_inf: {why}", margins=margins)
+    bad, margins["X_min_eig_rel"] = _sign_test(X, info, schur, settings)
+    if bad:
+        return Feasibility(gamma, False, "X_inf not positive semidefinite", X=X, margins=margins)
+    # Y Riccati (dual)
+    Jm, Jabs = j_hamiltonian(A, B1, C1, C2, D11, g2)
+    Y, why, info = solve_ham(Jm, settings, Jabs)
+    schur = info.pop("_schur", None)
+    margins["J"] = info
+    if Y is None:
+        return Feasibility(gamma, False, f"Y_inf Hamiltonian J_inf: {why}", X=X, margins=margins)
+    bad, margins["Y_min_eig_rel"] = _sign_test(Y, info, schur, settings)
+    if bad:
+        return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
+    # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
+    ev, V = np.linalg.eigh(Y)
+    Rh = V * np.sqrt(np.clip(ev, 0.0, None))[None, :]
+    rho = float(np.max(np.linalg.eigvalsh(Rh.T @ X @ Rh))) if n else 0.0
+    margins["rho_XY_over_gamma2"] = rho / g2
+    if not rho < g2:
+        return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
+    F, L = _gains(N, g2, X, Y)
+    return Feasibility(gamma, True, "feasible", X=X, Y=Y, F=F, L=L, margins=margins)
+
+
+def _gains(N, g2, X, Y):
+    """``F = -R^{-1}(D1.^T C1 + B^T X)``, ``L = -(B1 D.1^T + Y C^T) Rt^{-1}`` (ZDG 1996 Thm 17.1)."""
+    A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
+    nw, nu, nz, ny = B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
     D12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
     D21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
     B = np.hstack([B1, B2])
@@ -194,51 +317,7 @@ def feasibility(N, gamma, settings):
     R[:nw, :nw] -= g2 * np.eye(nw)
     Rt = Dd1 @ Dd1.T
     Rt[:nz, :nz] -= g2 * np.eye(nz)
-    # X Riccati
-    G = np.hstack([D1.T @ C1, B.T])          # [D1.^T C1, B^T]
-    W = np.linalg.solve(R, G)                # R^{-1} [D1.^T C1, B^T]
-    left = np.vstack([B, -C1.T @ D1])
-    Hm = np.block([[A, np.zeros((n, n))], [-C1.T @ C1, -A.T]]) - left @ W
-    Habs = (np.block([[np.abs(A), np.zeros((n, n))], [np.abs(C1.T) @ np.abs(C1), np.abs(A.T)]])
-            + np.abs(left) @ np.abs(W))
-    X, why, info = solve_ham(Hm, settings, Habs)
-    schur = info.pop("_schur", None)
-    margins["H"] = info
-    if X is None:
-        return Feasibility(gamma, False, f"X_inf Hamiltonian H_inf: {why}", margins=margins)
-    bad, margins["X_min_eig_rel"] = _psd_fails(X, info["roundoff"], settings)
-    if bad:     # re-examined at the data's precision before it counts as infeasible
-        info["roundoff"] = reexamine(schur, info["roundoff"])
-        bad, margins["X_min_eig_rel"] = _psd_fails(X, info["roundoff"], settings)
-        info["reexamined"] = True
-    if bad:
-        return Feasibility(gamma, False, "X_inf not positive semidefinite", X=X, margins=margins)
-    # Y Riccati (dual)
-    Gt = np.hstack([Dd1 @ B1.T, C])          # [D.1 B1^T, C]
-    Wt = np.linalg.solve(Rt, Gt)
-    right = np.vstack([C.T, -B1 @ Dd1.T])
-    Jm = np.block([[A.T, np.zeros((n, n))], [-B1 @ B1.T, -A]]) - right @ Wt
-    Jabs = (np.block([[np.abs(A.T), np.zeros((n, n))], [np.abs(B1) @ np.abs(B1.T), np.abs(A)]])
-            + np.abs(right) @ np.abs(Wt))
-    Y, why, info = solve_ham(Jm, settings, Jabs)
-    schur = info.pop("_schur", None)
-    margins["J"] = info
-    if Y is None:
-        return Feasibility(gamma, False, f"Y_inf Hamiltonian J_inf: {why}", X=X, margins=margins)
-    bad, margins["Y_min_eig_rel"] = _psd_fails(Y, info["roundoff"], settings)
-    if bad:
-        info["roundoff"] = reexamine(schur, info["roundoff"])
-        bad, margins["Y_min_eig_rel"] = _psd_fails(Y, info["roundoff"], settings)
-        info["reexamined"] = True
-    if bad:
-        return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
-    # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
-    ev, V = np.linalg.eigh(Y)
-    Rh = V * np.sqrt(np.clip(ev, 0.0, None))[None, :]
-    rho = float(np.max(np.linalg.eigvalsh(Rh.T @ X @ Rh))) if n else 0.0
-    margins["rho_XY_over_gamma2"] = rho / g2
-    if not rho < g2:
-        return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
     F = -np.linalg.solve(R, D1.T @ C1 + B.T @ X)
     L = -np.linalg.solve(Rt, Dd1 @ B1.T + C @ Y).T
-    return Feasibility(gamma, True, "feasible", X=X, Y=Y, F=F, L=L, margins=margins)
+    return F, L
+
