@@ -237,9 +237,13 @@ class Response:
         G = self.matrix(p)
         return float(np.linalg.norm(G, 2)) if G.size else 0.0
 
-    def exact_many(self, points):
+    def exact_many(self, points, below=None):
         """:meth:`exact` at several points: the plain solves batched (one LAPACK call for
-        all), the refined solve only where a plain one is not accurate enough."""
+        all), the refined solve only where a plain one is not accurate enough.
+
+        ``below``: a level; a point whose plain value plus its error bound is under it
+        keeps the plain value (certified below the level, not exact), so that a search
+        that only asks which points reach a level refines those that might."""
         points = np.asarray(points, complex).ravel()
         out = np.empty(points.size)
         if self.D.size == 0:
@@ -252,16 +256,20 @@ class Response:
             out[idx] = np.linalg.norm(self.D, 2)
             return out
         if idx.size:
-            G, ok = self._plain_many(points[idx])
-            if ok.any():
-                out[idx[ok]] = np.linalg.svd(G[ok], compute_uv=False)[:, 0]
+            G, ok, g, e = self._plain_many(points[idx])
+            out[idx[ok]] = g[ok]
+            if below is not None:
+                low = ~ok & np.isfinite(g) & (g + e < below)
+                out[idx[low]] = g[low]
+                ok = ok | low
             for i in idx[~ok]:
                 G1 = self._refined(points[i])
                 out[i] = float(np.linalg.norm(G1, 2))
         return out
 
     def _plain_many(self, P):
-        """:meth:`_plain` at the points ``P`` at once: ``(G, ok)`` with ``G`` (k, q, m)."""
+        """:meth:`_plain` at the points ``P`` at once: ``(G, ok, sigma, bound)`` with ``G``
+        (k, q, m), ``sigma`` its largest singular values and ``bound`` their error bounds."""
         A, B, C, D, n = self.A, self.B, self.C, self.D, self.n
         k = P.size
         M = P[:, None, None] * np.eye(n)[None] - A[None]
@@ -269,7 +277,7 @@ class Response:
         try:
             x = np.linalg.solve(M, Bk)
         except np.linalg.LinAlgError:
-            return np.zeros((k,) + D.shape, complex), np.zeros(k, bool)
+            return np.zeros((k,) + D.shape, complex), np.zeros(k, bool), np.full(k, np.nan), np.full(k, np.inf)
         r = Bk - M @ x
         noise = _EPS * (np.abs(M) @ np.abs(x) + np.abs(B)[None])
         d = np.linalg.solve(M, (np.abs(r) + noise).astype(complex))
@@ -278,7 +286,7 @@ class Response:
         g = np.linalg.svd(G, compute_uv=False)[:, 0]
         e = np.linalg.svd(err, compute_uv=False)[:, 0]
         ok = np.all(np.isfinite(G), axis=(1, 2)) & (e <= _PLAIN_RTOL * g)
-        return G, ok
+        return G, ok, g, e
 
     # -- screening --------------------------------------------------------------------
     def screen(self, points):

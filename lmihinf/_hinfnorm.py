@@ -91,6 +91,14 @@ from ._freqresp import Response
 __all__ = ["hinfnorm_data", "is_stable_data"]
 
 _EPS = np.finfo(float).eps
+# every window point within 1e-2 of the bound is evaluated exactly by the safety pass
+# (one batched call): with the eight best by the screen only, a peak next to a double
+# weight pole at z = 1 - 1e-7 was missed by 1.7e-6 (the screen is wrong there)
+_SAFETY_EXACT = None
+# samples of a polish bracket before the golden section (Search.local_max)
+_BRACKET_SAMPLES = 7
+# a window value this close below the bound is refined by the safety pass too
+_TIE_RTOL = 1e-6
 # Loose on purpose (see module docstring): an eigenvalue is a crossing candidate when its
 # distance from the imaginary axis (unit circle) is below this fraction of its modulus.
 _CANDIDATE_RTOL = 1e-3
@@ -322,8 +330,8 @@ class _Search:
     def exact(self, w):
         return self.resp.exact(_points([w], self.dt)[0])
 
-    def exact_many(self, w):
-        return self.resp.exact_many(_points(np.asarray(w, float), self.dt))
+    def exact_many(self, w, below=None):
+        return self.resp.exact_many(_points(np.asarray(w, float), self.dt), below)
 
     def best(self, w, keep):
         """Exact values at the ``keep`` most promising of the frequencies ``w``."""
@@ -341,6 +349,26 @@ class _Search:
         return self.exact_many(w[idx]), idx
 
     def local_max(self, w0, f0, wl, wr):
+        """The largest local maximum near ``w0`` in ``[wl, wr]`` (never below ``f0``).
+
+        The bracket is first sampled at ``_BRACKET_SAMPLES`` points (one batched
+        evaluation): near an H-infinity optimum sigma_max is flat to 1e-8 over the
+        bracket and may have several maxima in it, and a golden section started at
+        ``w0`` converged to the lower one (a Riccati closed loop of the synthesis stress
+        family: 2.14439887 at |lambda| of a pole against 2.14439892 between its windows,
+        tests/test_hinfnorm_stress.py). The golden section then refines the best sample
+        between its neighbours.
+        """
+        if wr > wl:
+            if wl > 0 and wr > 10 * wl:
+                grid = np.geomspace(wl, wr, _BRACKET_SAMPLES + 2)[1:-1]
+            else:
+                grid = np.linspace(wl, wr, _BRACKET_SAMPLES + 2)[1:-1]
+            vals = self.exact_many(grid, below=f0)   # a sample certified below f0 cannot win
+            k = int(np.argmax(vals))
+            if vals[k] > f0:
+                edges = np.concatenate([[wl], grid, [wr]])
+                w0, f0, wl, wr = float(grid[k]), float(vals[k]), float(edges[k]), float(edges[k + 2])
         return _polish(self.exact, w0, wl, wr, f0, self.floor)
 
 
@@ -382,8 +410,12 @@ def _safety_pass(S, lam, g_lb, dt):
     """Independent check at every pole's window; returns a better ``(g, w, bracket)``.
 
     The windows ``|Im lambda| + k |Re lambda|`` (discrete: angle ``+- k (1 - |z|)``) are
-    screened, the eight best of those within 1e-2 of the bound evaluated exactly, and the best refined by
-    golden section between its neighbouring window points.
+    screened, those within 1e-2 of the bound evaluated exactly, and the best refined
+    between its neighbouring window points (:meth:`_Search.local_max`) when it is above
+    the bound or within ``_TIE_RTOL`` of it: near an optimum sigma_max is flat, and a
+    higher peak between two window points is found only by that refinement (a Riccati
+    closed loop of the synthesis stress family: 2.14439892 at 3.057 rad/s, between the
+    windows 2.74 and 3.334 whose values 2.14439887 tie with the level-set bound).
     """
     w = _windows(lam, dt)
     if w.size == 0:
@@ -392,12 +424,13 @@ def _safety_pass(S, lam, g_lb, dt):
     # the screen's error can reach 1e-3 relative next to near-cancelled slow poles (see
     # _Search.best): candidates within 1e-2 of the bound get the exact evaluation
     cand = np.flatnonzero(approx >= (1.0 - 1e-2) * g_lb)
-    top = cand[np.argsort(approx[cand])[::-1]][:8]
+    top = cand[np.argsort(approx[cand])[::-1]][:_SAFETY_EXACT]
     if top.size == 0:
         return None
-    vals = S.exact_many(w[top])
+    level = (1.0 - _TIE_RTOL) * g_lb
+    vals = S.exact_many(w[top], below=level)   # exact where a window may reach the level
     k = int(np.argmax(vals))
-    if not vals[k] > g_lb:
+    if not vals[k] >= level:
         return None
     f, wj, j = float(vals[k]), float(w[top[k]]), int(top[k])
     wl = w[j - 1] if j > 0 else 0.0
@@ -405,7 +438,7 @@ def _safety_pass(S, lam, g_lb, dt):
     if dt > 0:
         wr = min(wr, np.pi)
     wj, f = S.local_max(wj, f, wl, wr)
-    return f, wj, (wl, wr)
+    return (f, wj, (wl, wr)) if f > g_lb else None
 
 
 def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
@@ -492,8 +525,8 @@ class _Scaled:
     def exact(self, w):
         return self.S.exact(w) / self.f
 
-    def exact_many(self, w):
-        return self.S.exact_many(w) / self.f
+    def exact_many(self, w, below=None):
+        return self.S.exact_many(w, None if below is None else below * self.f) / self.f
 
     def best(self, w, keep):
         vals, idx = self.S.best(w, keep)

@@ -226,6 +226,22 @@ def twomass_dc_closed_loop():
                 "synthesis stress member twomass/A=1e-06/W1^2/SKS closed loop, peak at DC")
 
 
+def sampled_double_pole_closed_loop():
+    """A peak at 1.7e-4 rad/s beside a double pole at z = 1 - 1e-7
+    (tests/data/synthesis_closed_loops_2026-12-18.md)."""
+    d = np.load(_DATA / "twomass_w1sq_sampled_riccati_closed_loop.npz")
+    return Case("twomass_w1sq_sampled_riccati_cl", d["A"], d["B"], d["C"], d["D"], float(d["dt"]), "discrete",
+                "synthesis stress member twomass/A=1e-4/W1^2/SKST/dt=1e-3 closed loop, peak next to z = 1")
+
+
+def flat_top_closed_loop():
+    """Two maxima 2e-8 apart, the higher between two window points
+    (tests/data/synthesis_closed_loops_2026-12-18.md)."""
+    d = np.load(_DATA / "pole1e5_w1sq_riccati_closed_loop.npz")
+    return Case("pole1e5_w1sq_riccati_cl", d["A"], d["B"], d["C"], d["D"], 0.0, "slow",
+                "synthesis stress member pole1e-5/A=1e-4/W1^2/SKS closed loop, flat top")
+
+
 def norm_family(fast):
     """The stress family: list of :class:`Case` (``fast``: the CI subset)."""
     if fast:

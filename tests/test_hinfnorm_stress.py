@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from hp_reference import hp_hinfnorm, hp_sigma_max
-from stress_norm import norm_family, tf1_closed_loop, twomass_dc_closed_loop
+from stress_norm import (flat_top_closed_loop, norm_family, sampled_double_pole_closed_loop, tf1_closed_loop,
+                         twomass_dc_closed_loop)
 
 from lmihinf.analysis import hinfnorm
 
@@ -61,6 +62,24 @@ def test_dc_peak_beside_near_cancelled_slow_poles_is_not_missed():
     case = twomass_dc_closed_loop()
     g, w = hinfnorm(case.system)
     assert g >= hp_sigma_max(*case.system, 0.0) * (1 - 1e-12)
+    _check(case)
+
+
+def test_peak_next_to_a_sampled_double_pole_is_not_missed():
+    # the previous code returned 1.4601747 at 0.855 rad/s: the peak, 1.4601772 at
+    # 1.73e-4 rad/s, is next to a double weight pole at z = 1 - 1e-7
+    case = sampled_double_pole_closed_loop()
+    g, w = hinfnorm(case.system)
+    assert g >= hp_sigma_max(*case.system, 1.7317e-4) * (1 - 1e-12)
+    _check(case)
+
+
+def test_higher_of_two_flat_maxima_between_window_points():
+    # the previous code returned 2.14439887 at 3.334 rad/s (a window point); the higher
+    # maximum, 2.14439892 at 3.057 rad/s, lies between two window points
+    case = flat_top_closed_loop()
+    g, w = hinfnorm(case.system)
+    assert g >= hp_sigma_max(*case.system, 3.0572206717) * (1 - 1e-12)
     _check(case)
 
 
