@@ -377,9 +377,10 @@ def _mixed(d, damping):
     return out + [""]
 
 #: The LMI engine's controller stage was last redesigned at this time (issue 14: the
-#: explicit formulas, the gamma_opt stage's order): an LMI result measured before it
-#: describes code that no longer exists, and says so.
-LMI_REDESIGN = "2026-12-17T22:00"
+#: explicit formulas from the scaled gamma-optimal certificates, discrete plants on their
+#: bilinear image): an LMI result measured before it describes code that no longer
+#: exists, and says so.
+LMI_REDESIGN = "2026-12-18T01:05"
 _LMI_RESULTS = ("compleib.json", "lmi_speed.json", "scaling.json", "mixed.json", "damping.json", "manipulator.json")
 
 
