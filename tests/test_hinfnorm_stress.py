@@ -47,39 +47,25 @@ def test_fast_family_matches_hp_reference(case):
     _check(case)
 
 
-def test_compleib_tf1_lmi_closed_loop_peak_is_not_missed():
-    # issue 13: the old code returned 12.18235 at 0.004715 rad/s; a 40-digit evaluation
-    # there gives 12.37432 at 0.003918 rad/s, so the norm is at least that value
-    case = tf1_closed_loop()
+# Closed loops on which an earlier hinfnorm missed the peak, with the frequency of the
+# true peak (the norm is at least the reference's value there):
+# - COMPleib TF1 (issue 13): 12.18235 at 0.004715 rad/s returned; a 40-digit evaluation
+#   gives 12.37432 at 0.003918 rad/s;
+# - a DC peak beside near-cancelled poles at -9.94e-7 and -1.006e-6 (the modal screen is
+#   off by 1e-3 at DC): 2.490917 at 0.68 rad/s returned, sigma_max(G(0)) = 2.494732;
+# - a sampled double weight pole at z = 1 - 1e-7: 1.4601747 at 0.855 rad/s returned, the
+#   peak is 1.4601772 at 1.73e-4 rad/s;
+# - two flat maxima: 2.14439887 at 3.334 rad/s (a window point) returned, the higher one,
+#   2.14439892 at 3.057 rad/s, lies between two window points.
+_MISSED_PEAKS = [(tf1_closed_loop, 0.003918), (twomass_dc_closed_loop, 0.0),
+                 (sampled_double_pole_closed_loop, 1.7317e-4), (flat_top_closed_loop, 3.0572206717)]
+
+
+@pytest.mark.parametrize("loop, w_peak", _MISSED_PEAKS, ids=[f.__name__ for f, _ in _MISSED_PEAKS])
+def test_previously_missed_peak_is_found(loop, w_peak):
+    case = loop()
     g, w = hinfnorm(case.system)
-    assert g >= hp_sigma_max(*case.system, 0.003918) * (1 - 1e-12)
-    _check(case)
-
-
-def test_dc_peak_beside_near_cancelled_slow_poles_is_not_missed():
-    # the modal screen is off by 1e-3 at DC next to the poles at -9.94e-7 and -1.006e-6:
-    # the previous code returned 2.490917 at 0.68 rad/s, sigma_max(G(0)) is 2.494732
-    case = twomass_dc_closed_loop()
-    g, w = hinfnorm(case.system)
-    assert g >= hp_sigma_max(*case.system, 0.0) * (1 - 1e-12)
-    _check(case)
-
-
-def test_peak_next_to_a_sampled_double_pole_is_not_missed():
-    # the previous code returned 1.4601747 at 0.855 rad/s: the peak, 1.4601772 at
-    # 1.73e-4 rad/s, is next to a double weight pole at z = 1 - 1e-7
-    case = sampled_double_pole_closed_loop()
-    g, w = hinfnorm(case.system)
-    assert g >= hp_sigma_max(*case.system, 1.7317e-4) * (1 - 1e-12)
-    _check(case)
-
-
-def test_higher_of_two_flat_maxima_between_window_points():
-    # the previous code returned 2.14439887 at 3.334 rad/s (a window point); the higher
-    # maximum, 2.14439892 at 3.057 rad/s, lies between two window points
-    case = flat_top_closed_loop()
-    g, w = hinfnorm(case.system)
-    assert g >= hp_sigma_max(*case.system, 3.0572206717) * (1 - 1e-12)
+    assert g >= hp_sigma_max(*case.system, w_peak) * (1 - 1e-12)
     _check(case)
 
 
