@@ -209,7 +209,6 @@ class Response:
         """``G(p)`` (``p = inf``: ``D``), accurate to a few ulps (see the module doc)."""
         if np.isinf(p) or self.n == 0:
             return self.D.astype(complex)
-        C, D = self.C, self.D
         # A plain solve costs a tenth of the refined one. Its accuracy varies with the
         # point: on the sb10fd closed loop it fails only at DC (C x cancels against D),
         # so one failure must not condemn the other frequencies; after several in a row

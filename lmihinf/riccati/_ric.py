@@ -266,8 +266,7 @@ def feasibility(N, gamma, settings):
         feasible.
     """
     A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
-    n, nw, nu = A.shape[0], B1.shape[1], B2.shape[1]
-    nz, ny = C1.shape[0], C2.shape[0]
+    n = A.shape[0]
     margins = {}
     if not gamma > N.parrott * (1 + settings.riccati_psd_rtol):
         return Feasibility(gamma, False, "gamma <= Parrott lower bound from D11", margins=margins)
@@ -305,7 +304,7 @@ def feasibility(N, gamma, settings):
 
 def _gains(N, g2, X, Y):
     """``F = -R^{-1}(D1.^T C1 + B^T X)``, ``L = -(B1 D.1^T + Y C^T) Rt^{-1}`` (ZDG 1996 Thm 17.1)."""
-    A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
+    B1, B2, C1, C2, D11 = N.B1, N.B2, N.C1, N.C2, N.D11
     nw, nu, nz, ny = B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
     D12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
     D21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
