@@ -91,10 +91,6 @@ from ._freqresp import Response
 __all__ = ["hinfnorm_data", "is_stable_data"]
 
 _EPS = np.finfo(float).eps
-# every window point within 1e-2 of the bound is evaluated exactly by the safety pass
-# (one batched call): with the eight best by the screen only, a peak next to a double
-# weight pole at z = 1 - 1e-7 was missed by 1.7e-6 (the screen is wrong there)
-_SAFETY_EXACT = None
 # samples of a polish bracket before the golden section (Search.local_max)
 _BRACKET_SAMPLES = 7
 # a window value this close below the bound is refined by the safety pass too
@@ -424,7 +420,9 @@ def _safety_pass(S, lam, g_lb, dt):
     # the screen's error can reach 1e-3 relative next to near-cancelled slow poles (see
     # _Search.best): candidates within 1e-2 of the bound get the exact evaluation
     cand = np.flatnonzero(approx >= (1.0 - 1e-2) * g_lb)
-    top = cand[np.argsort(approx[cand])[::-1]][:_SAFETY_EXACT]
+    # every window within 1e-2, not the best few by the screen: next to a double pole at
+    # z = 1 - 1e-7 the screen ranked the peak's window below the eighth (1.7e-6 missed)
+    top = cand[np.argsort(approx[cand])[::-1]]
     if top.size == 0:
         return None
     level = (1.0 - _TIE_RTOL) * g_lb

@@ -44,11 +44,7 @@ def bilinear_image(P, settings):
     kind = max(rc, key=rc.get)
     if not rc[kind] >= settings.rank_rtol:
         return None
-    B = np.hstack([P.B1, P.B2])
-    C = np.vstack([P.C1, P.C2])
-    D = np.block([[P.D11, P.D12], [P.D21, P.D22]])
-    data = _bilinear.flip(A, B, C, D) if kind == "flipped" else (A, B, C, D)
-    Pc = GeneralizedPlant.from_statespace(control.ss(*_bilinear.to_continuous(*data)), P.ny, P.nu)
+    Pc = GeneralizedPlant.from_statespace(control.ss(*_bilinear.plant_image(P, kind)), P.ny, P.nu)
     return Pc, kind
 
 
@@ -59,10 +55,7 @@ def _discrete_controller(K, kind, dt, settings):
     nk = Ak.shape[0]
     if nk and not 1.0 / np.linalg.cond(np.eye(nk) - Ak) >= settings.rank_rtol:
         return None
-    data = _bilinear.to_discrete(Ak, Bk, Ck, Dk)
-    if kind == "flipped":
-        data = _bilinear.flip(*data)
-    return control.ss(*data, dt)
+    return control.ss(*_bilinear.controller_preimage(Ak, Bk, Ck, Dk, kind), dt)
 
 
 def via_bilinear_image(P, gamma, settings, continuous):

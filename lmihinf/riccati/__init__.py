@@ -250,12 +250,7 @@ def _continuous_image(P, settings):
             errors.append(f"{what}: A {'+' if kind == 'standard' else '-'} I singular "
                           f"(reciprocal condition {rc:.2e}, poles at z = {'-1' if kind == 'standard' else '+1'})")
             continue
-        A = np.asarray(Q.A, float)
-        B = np.hstack([Q.B1, Q.B2])
-        C = np.vstack([Q.C1, Q.C2])
-        D = np.block([[Q.D11, Q.D12], [Q.D21, Q.D22]])
-        data = _bilinear.flip(A, B, C, D) if kind == "flipped" else (A, B, C, D)
-        Pc = GeneralizedPlant.from_statespace(_bilinear.to_continuous(*data), P.ny, P.nu)
+        Pc = GeneralizedPlant.from_statespace(_bilinear.plant_image(Q, kind), P.ny, P.nu)
         try:
             normalize(Pc, settings)
         except AssumptionError as exc:
@@ -281,9 +276,7 @@ def _controller(N, feas, bilinear, dt, settings):
             raise AssumptionError(
                 f"the continuous central controller has a pole at s = 1 (I - Ak reciprocal condition "
                 f"{rc:.2e}): its bilinear image is improper")
-        Ak, Bk, Ck, Dk = _bilinear.to_discrete(Ak, Bk, Ck, Dk)
-        if bilinear["kind"].startswith("flipped"):
-            Ak, Bk, Ck, Dk = _bilinear.flip(Ak, Bk, Ck, Dk)
+        Ak, Bk, Ck, Dk = _bilinear.controller_preimage(Ak, Bk, Ck, Dk, bilinear["kind"])
         if bilinear["F0"] is not None:
             Dk = Dk + bilinear["F0"]
     return control.ss(Ak, Bk, Ck, Dk, dt), X, Y

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["to_continuous", "to_discrete", "flip", "static_feedback"]
+__all__ = ["to_continuous", "to_discrete", "flip", "static_feedback", "plant_image", "controller_preimage"]
 
 _SQRT2 = np.sqrt(2.0)
 
@@ -50,6 +50,23 @@ def to_discrete(Ac, Bc, Cc, Dc):
     A, MiB = AB[:, :n], AB[:, n:]
     C = _SQRT2 * np.linalg.solve(Mi.T, Cc.T).T
     return A, _SQRT2 * MiB, C, Dc + Cc @ MiB
+
+
+def plant_image(P, kind):
+    """The continuous image of the discrete GeneralizedPlant P: ``(Ac, Bc, Cc, Dc)`` of
+    ``G((1 + s)/(1 - s))``, composed with ``z -> -z`` first when ``kind`` starts with
+    ``"flipped"``."""
+    A = np.asarray(P.A, float)
+    B = np.hstack([P.B1, P.B2])
+    C = np.vstack([P.C1, P.C2])
+    D = np.block([[P.D11, P.D12], [P.D21, P.D22]])
+    return to_continuous(*(flip(A, B, C, D) if kind.startswith("flipped") else (A, B, C, D)))
+
+
+def controller_preimage(Ak, Bk, Ck, Dk, kind):
+    """The discrete controller of an image's controller (the inverse of :func:`plant_image`)."""
+    data = to_discrete(Ak, Bk, Ck, Dk)
+    return flip(*data) if kind.startswith("flipped") else data
 
 
 def flip(A, B, C, D):
