@@ -83,25 +83,35 @@ def _sum2(T, E):
 def _dot2(M, X, terms=(), errs=(), Msplit=None):
     """``M X + sum(terms) + sum(errs)`` in twice the precision, one rounding at the end.
 
-    ``M`` (r, n) real, ``X`` (n, k) real; ``terms`` and ``errs`` are (r, k) arrays added
-    exactly (``errs`` are the small rounding errors of error-free products); ``Msplit``
-    is ``_split(M)`` if precomputed. Returns (r, k).
+    ``M`` (r, n) real, ``X`` (k, n, c) real (k right-hand sides batched); ``terms`` and
+    ``errs`` are (k, r, c) arrays added exactly (``errs`` are the small rounding errors of
+    error-free products); ``Msplit`` is ``_split(M)`` if precomputed. Returns (k, r, c).
     """
-    r, n = M.shape
-    k = X.shape[1]
+    r = M.shape[0]
+    k, _, c = X.shape
     Mh, Ml = _split(M) if Msplit is None else Msplit
     Xh, Xl = _split(X)
-    a, ah, al = M[:, :, None], Mh[:, :, None], Ml[:, :, None]
-    b, bh, bl = X[None, :, :], Xh[None, :, :], Xl[None, :, :]
-    P = a * b
-    E = al * bl - (((P - ah * bh) - al * bh) - ah * bl)
+    # products indexed (k, r, c, n): the summation axis last
+    a, ah, al = M[None, :, None, :], Mh[None, :, None, :], Ml[None, :, None, :]
+    Xt, Xht, Xlt = (Y.transpose(0, 2, 1)[:, None, :, :] for Y in (X, Xh, Xl))
+    P = a * Xt
+    E = al * Xlt - (((P - ah * Xht) - al * Xht) - ah * Xlt)
     if terms:
-        P = np.concatenate([P, np.stack(terms, axis=1)], axis=1)
+        P = np.concatenate([P, np.stack(terms, axis=-1)], axis=-1)
     if errs:
-        E = np.concatenate([E, np.stack(errs, axis=1)], axis=1)
-    out = _sum2(P.transpose(0, 2, 1).reshape(r * k, P.shape[1]),
-                E.transpose(0, 2, 1).reshape(r * k, E.shape[1]))
-    return out.reshape(r, k)
+        E = np.concatenate([E, np.stack(errs, axis=-1)], axis=-1)
+    out = _sum2(P.reshape(k * r * c, P.shape[-1]), E.reshape(k * r * c, E.shape[-1]))
+    return out.reshape(k, r, c)
+
+
+def _sigma_max(G):
+    """Largest singular value of each matrix of the stack ``G`` (k, q, m); inf where ``G``
+    is not finite."""
+    out = np.full(G.shape[0], np.inf)
+    fin = np.all(np.isfinite(G), axis=(1, 2))
+    if np.any(fin):
+        out[fin] = np.linalg.svd(G[fin], compute_uv=False)[:, 0]
+    return out
 
 
 class Response:
@@ -140,44 +150,44 @@ class Response:
             self._modal = None
 
     # -- exact ------------------------------------------------------------------------
-    def _solve(self, p):
-        """``x_hi + x_lo = (p I - A)^{-1} B`` refined with twice-precision residuals."""
+    def _solve_many(self, P):
+        """``x_hi + x_lo = (p I - A)^{-1} B`` at each point of ``P``, refined with
+        twice-precision residuals; shapes (k, n, m). All points in one batched solve per
+        refinement step; each point stops on its own test (the same as for a single point).
+
+        Raises LinAlgError when ``p I - A`` is singular in floating point at some point."""
         A, B, n = self.A, self.B, self.n
-        k = B.shape[1]
-        M = p * np.eye(n) - A
-        lu = sla.lu_factor(M, check_finite=False)
-        x_hi = sla.lu_solve(lu, B.astype(complex), check_finite=False)
+        k, m = P.size, B.shape[1]
+        M = P[:, None, None] * np.eye(n)[None] - A[None]
+        x_hi = np.linalg.solve(M, np.broadcast_to(B.astype(complex), (k, n, m)))
         x_lo = np.zeros_like(x_hi)
-        pr, pi = float(np.real(p)), float(np.imag(p))
-        B0 = np.hstack([B, np.zeros_like(B)])  # [Re B, Im B]
-        last = np.inf
+        pr, pi = P.real[:, None, None], P.imag[:, None, None]
+        B0 = np.broadcast_to(np.hstack([B, np.zeros_like(B)]), (k, n, 2 * m))  # [Re B, Im B]
+        last = np.full(k, np.inf)
+        act = np.arange(k)   # points still refining
         for _ in range(_MAX_REFINE):
-            X = np.hstack([x_hi.real, x_hi.imag])
+            xh, xl, Ma = x_hi[act], x_lo[act], M[act]
+            X = np.concatenate([xh.real, xh.imag], axis=2)
             # residual B - p x_hi + A x_hi in twice the precision, real and imaginary parts
             # side by side: p x = pr [xr, xi] + pi [-xi, xr]; the products are error-free
-            terms, errs = [B0], []
-            if pr != 0.0:
-                P1, E1 = _two_prod(-pr, X)
-                terms.append(P1)
-                errs.append(E1)
-            if pi != 0.0:
-                P2, E2 = _two_prod(-pi, np.hstack([-x_hi.imag, x_hi.real]))
-                terms.append(P2)
-                errs.append(E2)
-            R = _dot2(A, X, terms, errs, self._Asplit)
-            r = R[:, :k] + 1j * R[:, k:] - M @ x_lo
-            d = sla.lu_solve(lu, r, check_finite=False)
-            x_lo = x_lo + d
-            hr, lr = _two_sum(x_hi.real, x_lo.real)
-            hi_, li = _two_sum(x_hi.imag, x_lo.imag)
-            x_hi, x_lo = hr + 1j * hi_, lr + 1j * li
+            P1, E1 = _two_prod(-pr[act], X)
+            P2, E2 = _two_prod(-pi[act], np.concatenate([-xh.imag, xh.real], axis=2))
+            R = _dot2(A, X, (B0[act], P1, P2), (E1, E2), self._Asplit)
+            r = R[:, :, :m] + 1j * R[:, :, m:] - Ma @ xl
+            d = np.linalg.solve(Ma, r)
+            xl = xl + d
+            hr, lr = _two_sum(xh.real, xl.real)
+            hi_, li = _two_sum(xh.imag, xl.imag)
+            x_hi[act], x_lo[act] = hr + 1j * hi_, lr + 1j * li
             # componentwise: on a badly scaled realization the small components of x
             # meet columns of C that are large, so a normwise test stops too early
-            rel = np.abs(d) / np.maximum(np.abs(x_hi), 1e-300)
-            rel = float(np.max(rel, initial=0.0))
-            if rel <= _EPS ** 1.25 or rel >= last:
+            rel = np.abs(d) / np.maximum(np.abs(x_hi[act]), 1e-300)
+            rel = rel.reshape(act.size, -1).max(axis=1, initial=0.0)
+            go = ~((rel <= _EPS ** 1.25) | (rel >= last[act]))
+            last[act] = rel
+            act = act[go]
+            if not act.size:
                 break
-            last = rel
         return x_hi, x_lo
 
     def _plain(self, p):
@@ -219,17 +229,26 @@ class Response:
                 self._plain_failures = 0
                 return G
             self._plain_failures += 1
-        return self._refined(p)
+        return self._refined_many(np.array([p], complex))[0]
 
-    def _refined(self, p):
-        """``G(p)`` from the refined solve (:meth:`_solve`), ``C x + D`` in twice the precision."""
+    def _refined_many(self, P):
+        """``G(p)`` at the points ``P`` (k, finite) from the refined solve
+        (:meth:`_solve_many`), ``C x + D`` in twice the precision: (k, q, m) complex.
+
+        A point where ``p I - A`` is singular in floating point (on a pole) gets ``inf``."""
         C, D = self.C, self.D
-        x_hi, x_lo = self._solve(p)
-        k = D.shape[1]
-        X = np.hstack([x_hi.real, x_hi.imag])
-        lo = C @ np.hstack([x_lo.real, x_lo.imag])
-        Y = _dot2(C, X, (np.hstack([D, np.zeros_like(D)]), lo), (), self._Csplit)
-        return Y[:, :k] + 1j * Y[:, k:]
+        try:
+            x_hi, x_lo = self._solve_many(P)
+        except np.linalg.LinAlgError:
+            if P.size == 1:
+                return np.full((1,) + D.shape, np.inf, complex)
+            return np.concatenate([self._refined_many(P[i:i + 1]) for i in range(P.size)])
+        k, m = P.size, D.shape[1]
+        X = np.concatenate([x_hi.real, x_hi.imag], axis=2)
+        lo = C[None] @ np.concatenate([x_lo.real, x_lo.imag], axis=2)
+        D0 = np.broadcast_to(np.hstack([D, np.zeros_like(D)]), (k,) + lo.shape[1:])
+        Y = _dot2(C, X, (D0, lo), (), self._Csplit)
+        return Y[:, :, :m] + 1j * Y[:, :, m:]
 
     def exact(self, p):
         """``sigma_max(G(p))`` for one complex point (``inf``: ``sigma_max(D)``)."""
@@ -261,9 +280,9 @@ class Response:
                 low = ~ok & np.isfinite(g) & (g + e < below)
                 out[idx[low]] = g[low]
                 ok = ok | low
-            for i in idx[~ok]:
-                G1 = self._refined(points[i])
-                out[i] = float(np.linalg.norm(G1, 2))
+            bad = idx[~ok]
+            if bad.size:
+                out[bad] = _sigma_max(self._refined_many(points[bad]))
         return out
 
     def _plain_many(self, P):

@@ -198,15 +198,22 @@ def _points(w, dt):
     return np.array([np.inf if np.isinf(x) else 1j * x for x in w], dtype=complex)
 
 
-def _parabola_gain(pts):
+def _parabola_gain(pts, even=()):
     """Predicted gain and vertex of the parabola through the best point and its two
     neighbours: ``(gain, vertex)``.
 
-    ``pts`` maps frequency -> value. Returns ``(inf, None)`` when the best point is not
+    ``pts`` maps frequency -> value. ``even``: frequencies about which the function is
+    symmetric (``sigma_max`` of a real system is even in omega, and in the angle about
+    pi); a best point at one of them at the end of ``pts`` has its neighbour's mirror
+    image as the other neighbour -- the parabola's vertex is then the point itself, and a
+    concave triple predicts no gain. Returns ``(inf, None)`` when the best point is not
     interior or the three points are not concave (no prediction: keep searching).
     """
     ws = sorted(pts)
     j = max(range(len(ws)), key=lambda i: pts[ws[i]])
+    if len(ws) > 1 and ws[j] in even and j in (0, len(ws) - 1):
+        w1, w2 = ws[j], ws[1] if j == 0 else ws[-2]
+        return (0.0, w1) if pts[w2] < pts[w1] else (np.inf, None)
     if j == 0 or j == len(ws) - 1:
         return np.inf, None
     x0, x1, x2 = ws[j - 1], ws[j], ws[j + 1]
@@ -238,7 +245,7 @@ def _flat(pts, a, b, floor):
     return hi - min(vals) <= 8 * np.finfo(float).eps * hi + floor
 
 
-def _polish(f, w0, wl, wr, f0, floor=0.0):
+def _polish(f, w0, wl, wr, f0, floor=0.0, even=()):
     """Local maximum of ``f`` on ``[wl, wr]`` by golden-section search with parabolic
     trial points; never returns a value below ``f0`` (attained at ``w0``).
 
@@ -246,7 +253,10 @@ def _polish(f, w0, wl, wr, f0, floor=0.0):
     below 1e-14 relative (the peak is resolved to round-off; a kink, where the largest
     singular value changes branch, gives no such prediction and the search goes on), or
     when the bracket is 1e-11 relative (the value is then within ``(1e-11 / zeta)^2`` of
-    the local maximum of a mode of damping ``zeta``: 1e-12 at ``zeta = 1e-5``).
+    the local maximum of a mode of damping ``zeta``: 1e-12 at ``zeta = 1e-5``). ``even``:
+    the symmetry points of ``f`` (:func:`_parabola_gain`); a maximum at one of them is
+    resolved as soon as its neighbour is lower (measured: the sb10fd Riccati closed loop,
+    peak at DC, took 23 sequential exact evaluations creeping towards 0 without them).
     """
     if not wr > wl:
         return w0, f0
@@ -260,14 +270,14 @@ def _polish(f, w0, wl, wr, f0, floor=0.0):
     for _ in range(80):
         if b - a <= xatol or _flat(pts, a, b, floor):
             break
-        gain, vertex = _parabola_gain(pts)
+        gain, vertex = _parabola_gain(pts, even)
         if gain <= 1e-14 * max(pts.values()):
             break
         # a parabolic trial point (kept only as a sample: the golden bracket below is
         # what guarantees progress), then the stopping test again
         if vertex is not None and a < vertex < b and vertex not in pts:
             pts[vertex] = f(vertex)
-            gain, _ = _parabola_gain(pts)
+            gain, _ = _parabola_gain(pts, even)
             if gain <= 1e-14 * max(pts.values()):
                 break
         if fc > fd:
@@ -316,6 +326,8 @@ class _Search:
 
     def __init__(self, resp, dt):
         self.resp, self.dt = resp, dt
+        # the stationary points of sigma_max (even in omega; in the angle about pi too)
+        self.even = (0.0, np.pi) if dt > 0 else (0.0,)
         # round-off level of the exact values (twice the working precision) on the
         # data's scale: below it a value is indistinguishable from zero
         A, B, C, D = resp.A, resp.B, resp.C, resp.D
@@ -365,7 +377,7 @@ class _Search:
             if vals[k] > f0:
                 edges = np.concatenate([[wl], grid, [wr]])
                 w0, f0, wl, wr = float(grid[k]), float(vals[k]), float(edges[k]), float(edges[k + 2])
-        return _polish(self.exact, w0, wl, wr, f0, self.floor)
+        return _polish(self.exact, w0, wl, wr, f0, self.floor, self.even)
 
 
 def _level_set(S, g_lb, w_pk, H, r, dt):
