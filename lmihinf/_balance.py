@@ -1,13 +1,14 @@
-"""``scipy.linalg.matrix_balance`` without its spurious ``invalid value encountered in cast``.
+"""Diagonal balancing (LAPACK xGEBAL) without scipy's spurious cast warning and overhead.
 
-With ``permute=False`` scipy converts LAPACK xGEBAL's scale factors (powers of two) to
-integers as if they were permutation indices (``ps.astype(int)`` in
+``scipy.linalg.matrix_balance`` with ``permute=False`` converts xGEBAL's scale factors
+(powers of two) to integers as if they were permutation indices (``ps.astype(int)`` in
 ``scipy/linalg/_basic.py``, scipy 1.17). A badly scaled realization -- the plants this
 library is for -- needs factors beyond 2**63, so the cast overflows and numpy warns
-``RuntimeWarning: invalid value encountered in cast``. The returned scaling is taken from
-the float array before the cast and is correct; the garbage integers only feed the
-permutation, which is the identity when ``permute=False``. So the warning is suppressed
-here, and only for ``permute=False``.
+``RuntimeWarning: invalid value encountered in cast``; the scaling itself is correct.
+Without permutation the permutation is the identity, so :func:`matrix_balance` calls
+xGEBAL directly for ``permute=False``: no cast, and a tenth of the call's cost (3 us
+against 40 us for an 8 x 8 Hamiltonian, which the Riccati gamma-iteration balances twice
+per gamma).
 """
 
 import numpy as np
@@ -17,11 +18,26 @@ __all__ = ["matrix_balance", "balance_exact"]
 
 
 def matrix_balance(A, permute=False, separate=True, **kwargs):
-    """``scipy.linalg.matrix_balance(A, permute, separate=separate, ...)``, quiet for ``permute=False``."""
-    if permute:
-        return sla.matrix_balance(A, permute=True, separate=separate, **kwargs)
-    with np.errstate(invalid="ignore"):
-        return sla.matrix_balance(A, permute=False, separate=separate, **kwargs)
+    """``scipy.linalg.matrix_balance(A, permute, separate=separate, ...)``; for
+    ``permute=False, separate=True`` xGEBAL itself: ``(B, (scaling, identity))``."""
+    if permute or not separate or kwargs:
+        with np.errstate(invalid="ignore"):
+            return sla.matrix_balance(A, permute=permute, separate=separate, **kwargs)
+    A = np.asarray(A)
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise ValueError("The data matrix for balancing should be square.")
+    if not np.all(np.isfinite(A)):
+        raise ValueError("array must not contain infs or NaNs")
+    n = A.shape[0]
+    if n == 0:
+        return A.astype(float), (np.ones(0), np.arange(0))
+    gebal, = sla.get_lapack_funcs(("gebal",), (A,))
+    B, lo, hi, ps, info = gebal(A, scale=1, permute=0)
+    if info < 0:
+        raise ValueError(f"xGEBAL: illegal value in argument number {-info}")
+    scaling = np.ones(n)
+    scaling[lo:hi + 1] = ps[lo:hi + 1]
+    return B, (scaling, np.arange(n))
 
 
 def balance_exact(A, B=None, C=None):

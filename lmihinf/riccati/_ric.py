@@ -22,6 +22,7 @@ eigenvalues first: ``X = U21 U11^{-1}`` (Laub 1979, doi:10.1109/TAC.1979.1102178
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,9 +97,8 @@ def _solve_schur(Ham, settings, Habs):
     # diagonal balancing (exact powers of 2): the blocks of a Hamiltonian differ in scale by
     # 1/gamma^2 for small gamma; the stable subspace basis U becomes diag(d)^{-1} U
     Ham, (d, _) = matrix_balance(Ham, permute=False, separate=True)
-    try:
-        T, U, sdim = sla.schur(Ham, output="real", sort="lhp", check_finite=False)
-    except np.linalg.LinAlgError:
+    T, U, sdim, info = _schur_lhp(Ham)
+    if info:
         # LAPACK's reordering moved eigenvalues across the axis: they sit (numerically) on it
         return None, "eigenvalues on the imaginary axis (Schur reordering failed)", {}
     # LAPACK's standardized quasi-triangular form: diag(T) holds the real parts
@@ -144,6 +144,29 @@ def _solve_schur(Ham, settings, Habs):
         if asym > settings.riccati_psd_rtol ** 0.5 * xn + info["roundoff"]:
             return None, "solution not symmetric (stable subspace not Lagrangian)", info
     return (X + X.T) / 2, "ok", info
+
+
+def _schur_lhp(Ham):
+    """``(T, U, sdim, info)``: the real Schur form ``Ham = U T U^T`` with the ``sdim``
+    eigenvalues of negative real part first, by LAPACK xGEES itself; ``info != 0`` when
+    the QR iteration or the reordering failed.
+
+    What ``scipy.linalg.schur(Ham, output="real", sort="lhp")`` computes (the same
+    workspace, from the same query), without its per-call checks and query: 40 us instead
+    of 70 us for an 8 x 8 Hamiltonian, two per gamma tested."""
+    T, sdim, _, _, U, _, info = sla.lapack.dgees(_lhp, Ham, sort_t=1, lwork=_gees_lwork(Ham.shape[0]))
+    return T, U, sdim, info
+
+
+def _lhp(re, im):
+    return re < 0.0
+
+
+@functools.lru_cache(maxsize=None)
+def _gees_lwork(n):
+    """xGEES's optimal workspace for order n (the query scipy.linalg.schur makes each call)."""
+    work = sla.lapack.dgees(lambda re, im: None, np.eye(n), lwork=-1)[-2]
+    return int(work[0])
 
 
 def reexamine(schur, floor):
@@ -210,11 +233,17 @@ def _subspace_inertia(U, d):
     M = Ub[:n, :n].T @ Ub[n:, :n]
     ev = np.linalg.eigvalsh((M + M.T) / 2)
     # relative to the size of the product's terms, not to M itself (X = 0: M is noise)
-    scale = float(np.linalg.norm(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n]), 2)) if n else 0.0
+    scale = _norm2(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n])) if n else 0.0
     if not scale > 0:
         return 0.0, np.inf
-    tol = 10 * np.linalg.norm(M - M.T, 2) + 100 * n * _EPS * scale
+    tol = 10 * _norm2(M - M.T) + 100 * n * _EPS * scale
     return float(ev[0] / scale), float(tol / scale)
+
+
+def _norm2(M):
+    """``np.linalg.norm(M, 2)`` of a non-empty matrix, without its axis handling (a third
+    of its cost on small matrices)."""
+    return float(np.linalg.svd(M, compute_uv=False)[0])
 
 
 def _sign_resolved(info):
