@@ -256,12 +256,17 @@ class Response:
         return float(np.linalg.norm(G, 2)) if G.size else 0.0
 
     def exact_many(self, points, below=None):
-        """:meth:`exact` at several points: the plain solves batched (one LAPACK call for
-        all), the refined solve only where a plain one is not accurate enough.
+        """The largest ``sigma_max`` over several points, exact, and where it is attained:
+        values of which the largest is :meth:`exact`'s.
 
+        The plain solves are batched (one LAPACK call for all) and the refined solve
+        (batched too) is used only where a plain one is not accurate enough and the point
+        may attain the largest value: a point whose plain value plus its error bound is
+        below another point's plain value minus its bound keeps its plain value -- not
+        exact, but certified below the largest (every caller looks for the peak).
         ``below``: a level; a point whose plain value plus its error bound is under it
-        keeps the plain value (certified below the level, not exact), so that a search
-        that only asks which points reach a level refines those that might."""
+        keeps its plain value too, so that a search that only asks which points reach a
+        level refines those that might."""
         points = np.asarray(points, complex).ravel()
         out = np.empty(points.size)
         if self.D.size == 0:
@@ -275,12 +280,13 @@ class Response:
             return out
         if idx.size:
             G, ok, g, e = self._plain_many(points[idx])
-            out[idx[ok]] = g[ok]
-            if below is not None:
-                low = ~ok & np.isfinite(g) & (g + e < below)
-                out[idx[low]] = g[low]
-                ok = ok | low
-            bad = idx[~ok]
+            out[idx] = g
+            bounded = np.isfinite(g) & np.isfinite(e)
+            # the largest value is at least every bounded point's plain value minus its bound
+            floor = max(np.max(g - e, where=bounded, initial=-np.inf),
+                        np.max(out[~fin], initial=-np.inf), -np.inf if below is None else below)
+            low = ~ok & bounded & (g + e < floor)
+            bad = idx[~(ok | low)]
             if bad.size:
                 out[bad] = _sigma_max(self._refined_many(points[bad]))
         return out
@@ -328,10 +334,9 @@ class Response:
             Ts, Zs = sla.schur(self.A.astype(complex), output="complex")
             self._schur = (Ts, Zs.conj().T @ self.B, self.C @ Zs)
         Ts, ZB, CZ = self._schur
-        vals = []
-        for p in P:
-            X = sla.solve_triangular(p * np.eye(self.n) - Ts, ZB, check_finite=False)
-            G = CZ @ X + self.D
-            vals.append(np.linalg.norm(G, 2))
-        out[fin] = vals
+        # p I - Ts is triangular: its LU (one batched call for all points) pivots nowhere
+        # and is the back substitution itself
+        X = np.linalg.solve(P[:, None, None] * np.eye(self.n)[None] - Ts[None],
+                            np.broadcast_to(ZB, (P.size,) + ZB.shape))
+        out[fin] = _sigma_max(CZ[None] @ X + self.D[None])
         return out
