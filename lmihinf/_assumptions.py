@@ -52,6 +52,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._balance import balance_exact
+from ._norms import norm2
 
 from ._settings import DEFAULT_SETTINGS
 
@@ -62,7 +63,7 @@ _EPS = np.finfo(float).eps
 
 
 def _scale(*mats):
-    return max([np.linalg.norm(M, 2) for M in mats if M.size] + [0.0])
+    return max([norm2(M) for M in mats] + [0.0])
 
 
 # Data precision: a pencil (or A - lam I) whose smallest singular value is below this many
@@ -274,7 +275,7 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
     # admits the eigenvectors of multiple zeros, which round-off perturbs by ~sqrt(eps).
     CD = np.hstack([C, D])
     res = np.linalg.norm(Qp.T @ (CD @ V), axis=0)
-    ref = max(np.linalg.norm(CD, 2), np.finfo(float).tiny) * np.linalg.norm(V, axis=0)
+    ref = max(norm2(CD), np.finfo(float).tiny) * np.linalg.norm(V, axis=0)
     return cand[res <= np.sqrt(_EPS) * ref], False
 
 

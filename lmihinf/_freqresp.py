@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._balance import balance_exact
+from ._norms import norm2
 
 __all__ = ["Response"]
 
@@ -210,8 +211,8 @@ class Response:
         d = sla.lu_solve(lu, np.abs(r) + noise, check_finite=False)
         G = C @ x + D
         err = np.abs(C) @ np.abs(d) + _EPS * (np.abs(C) @ np.abs(x) + np.abs(D))
-        g = np.linalg.norm(G, 2) if G.size else 0.0
-        if np.all(np.isfinite(G)) and np.linalg.norm(err, 2) <= _PLAIN_RTOL * g:
+        g = norm2(G)
+        if np.all(np.isfinite(G)) and norm2(err) <= _PLAIN_RTOL * g:
             return G
         return None
 
@@ -253,7 +254,7 @@ class Response:
     def exact(self, p):
         """``sigma_max(G(p))`` for one complex point (``inf``: ``sigma_max(D)``)."""
         G = self.matrix(p)
-        return float(np.linalg.norm(G, 2)) if G.size else 0.0
+        return norm2(G)
 
     def exact_many(self, points, below=None):
         """The largest ``sigma_max`` over several points, exact, and where it is attained:
@@ -273,10 +274,10 @@ class Response:
             out[:] = 0.0
             return out
         fin = np.isfinite(points)
-        out[~fin] = np.linalg.norm(self.D, 2)
+        out[~fin] = norm2(self.D)
         idx = np.flatnonzero(fin)
         if self.n == 0:
-            out[idx] = np.linalg.norm(self.D, 2)
+            out[idx] = norm2(self.D)
             return out
         if idx.size:
             G, ok, g, e = self._plain_many(points[idx])
@@ -318,7 +319,7 @@ class Response:
         points = np.asarray(points, complex)
         out = np.empty(points.size)
         fin = np.isfinite(points)
-        d = np.linalg.norm(self.D, 2) if self.D.size else 0.0
+        d = norm2(self.D)
         out[~fin] = d
         if self.n == 0:
             out[fin] = d

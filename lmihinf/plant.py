@@ -35,6 +35,7 @@ import numbers
 import numpy as np
 
 from ._errors import DimensionError
+from ._norms import norm2
 
 __all__ = ["GeneralizedPlant", "as_statespace_data", "normalize_dt"]
 
@@ -288,7 +289,7 @@ class GeneralizedPlant:
 
     def scale(self):
         """A scalar measure of the data's magnitude: the largest 2-norm of the blocks."""
-        return max([np.linalg.norm(M, 2) if M.size else 0.0 for M in self._blocks.values()] + [0.0])
+        return max([norm2(M) for M in self._blocks.values()] + [0.0])
 
     # -- conversions ------------------------------------------------------------------
     @classmethod

@@ -22,6 +22,7 @@ import numpy as np
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
 
 from .._errors import AssumptionError
+from .._norms import norm2
 from ._assumptions import LMI_HINT
 
 __all__ = ["NormalizedPlant", "normalize"]
@@ -101,7 +102,7 @@ def normalize(P, settings):
     A, B1, B2, C1, C2, D11, D12, D21, D22 = (np.array(M, dtype=float) for M in P)
     nx, nw, nu, nz, ny = P.nx, P.nw, P.nu, P.nz, P.ny
     # the same scale as lmihinf.check_assumptions: the largest D block
-    scale = max([np.linalg.norm(M, 2) for M in (D11, D12, D21, D22) if M.size] + [_TINY])
+    scale = max([norm2(M) for M in (D11, D12, D21, D22)] + [_TINY])
     tol = settings.rank_rtol * scale
     if nz < nu:
         raise _rank_error("D12", D12.shape, 0.0, 0.0, scale, tol, "fewer rows than columns (nz < nu)",
@@ -142,8 +143,8 @@ def normalize(P, settings):
     r, c = nz - nu, nw - ny
     parrott = 0.0
     if r > 0:
-        parrott = max(parrott, np.linalg.norm(D11n[:r, :], 2))
+        parrott = max(parrott, norm2(D11n[:r, :]))
     if c > 0:
-        parrott = max(parrott, np.linalg.norm(D11n[:, :c], 2))
+        parrott = max(parrott, norm2(D11n[:, :c]))
     return NormalizedPlant(A=A, B1=B1n, B2=B2n, C1=C1n, C2=C2n, D11=D11n, D22=D22n, s=s,
                            Tu=Tu, Ty=Ty, parrott=float(parrott))

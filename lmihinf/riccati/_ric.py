@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
+from .._norms import norm2
 from ._hamiltonian import j_hamiltonian
 from ._newton import newton_stabilizing
 
@@ -233,17 +234,11 @@ def _subspace_inertia(U, d):
     M = Ub[:n, :n].T @ Ub[n:, :n]
     ev = np.linalg.eigvalsh((M + M.T) / 2)
     # relative to the size of the product's terms, not to M itself (X = 0: M is noise)
-    scale = _norm2(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n])) if n else 0.0
+    scale = norm2(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n])) if n else 0.0
     if not scale > 0:
         return 0.0, np.inf
-    tol = 10 * _norm2(M - M.T) + 100 * n * _EPS * scale
+    tol = 10 * norm2(M - M.T) + 100 * n * _EPS * scale
     return float(ev[0] / scale), float(tol / scale)
-
-
-def _norm2(M):
-    """``np.linalg.norm(M, 2)`` of a non-empty matrix, without its axis handling (a third
-    of its cost on small matrices)."""
-    return float(np.linalg.svd(M, compute_uv=False)[0])
 
 
 def _sign_resolved(info):
