@@ -198,33 +198,45 @@ def _points(w, dt):
     return np.array([np.inf if np.isinf(x) else 1j * x for x in w], dtype=complex)
 
 
-def _parabola_gain(pts, even=()):
+def _parabola_gain(pts, even=(), lo=-np.inf, hi=np.inf):
     """Predicted gain and vertex of the parabola through the best point and its two
-    neighbours: ``(gain, vertex)``.
+    neighbours, on the bracket ``[lo, hi]``: ``(gain, vertex)``.
 
-    ``pts`` maps frequency -> value. ``even``: frequencies about which the function is
-    symmetric (``sigma_max`` of a real system is even in omega, and in the angle about
-    pi); a best point at one of them at the end of ``pts`` has its neighbour's mirror
-    image as the other neighbour -- the parabola's vertex is then the point itself, and a
-    concave triple predicts no gain. Returns ``(inf, None)`` when the best point is not
-    interior or the three points are not concave (no prediction: keep searching).
+    ``pts`` maps frequency -> value. A best point at the end of ``pts`` has its two
+    nearest points as neighbours, and the parabola's maximum over the bracket may be at
+    the bracket's end (a peak outside the bracket: the best point next to that end is the
+    bracket's maximum, and a golden section would only creep towards it -- measured: 39
+    sequential exact evaluations on the sp211 Riccati closed loop, from a window at the
+    end of its bracket). ``even``: frequencies about which the function is symmetric
+    (``sigma_max`` of a real system is even in omega, and in the angle about pi); a best
+    point at one of them at the end of ``pts`` has its neighbour's mirror image as the
+    other neighbour -- the parabola's vertex is then the point itself, and a lower
+    neighbour means no gain. Returns ``(inf, None)`` when the three points are not
+    concave (no prediction: keep searching).
     """
     ws = sorted(pts)
     j = max(range(len(ws)), key=lambda i: pts[ws[i]])
-    if len(ws) > 1 and ws[j] in even and j in (0, len(ws) - 1):
+    last = len(ws) - 1
+    if len(ws) > 1 and ws[j] in even and j in (0, last):
         w1, w2 = ws[j], ws[1] if j == 0 else ws[-2]
         return (0.0, w1) if pts[w2] < pts[w1] else (np.inf, None)
-    if j == 0 or j == len(ws) - 1:
+    if len(ws) < 3:
         return np.inf, None
-    x0, x1, x2 = ws[j - 1], ws[j], ws[j + 1]
+    k = min(max(j - 1, 0), last - 2)   # the best point and its two nearest neighbours
+    x0, x1, x2 = ws[k:k + 3]
     y0, y1, y2 = pts[x0], pts[x1], pts[x2]
     d1, d2 = (y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1)
     curv = (d2 - d1) / (x2 - x0)  # half the second derivative
     if not curv < 0:
         return np.inf, None
-    # vertex of y1 + s (x - x1) + curv (x - x1)^2 with s the slope at x1
-    slope = d1 + curv * (x1 - x0)
-    return -slope * slope / (4 * curv), x1 - slope / (2 * curv)
+    if 0 < j < last:
+        # vertex of y1 + s (x - x1) + curv (x - x1)^2 with s the slope at x1
+        slope = d1 + curv * (x1 - x0)
+        return -slope * slope / (4 * curv), x1 - slope / (2 * curv)
+    xb = ws[j]
+    slope = d1 + curv * (2 * xb - x0 - x1)   # at the best point (Newton form)
+    v = min(max(xb - slope / (2 * curv), lo), hi)
+    return slope * (v - xb) + curv * (v - xb) ** 2, v
 
 
 def _flat(pts, a, b, floor):
@@ -250,8 +262,10 @@ def _polish(f, w0, wl, wr, f0, floor=0.0, even=()):
     trial points; never returns a value below ``f0`` (attained at ``w0``).
 
     Stops when the parabola through the best point and its neighbours predicts a gain
-    below 1e-14 relative (the peak is resolved to round-off; a kink, where the largest
-    singular value changes branch, gives no such prediction and the search goes on), or
+    below 1e-14 relative on the bracket (:func:`_parabola_gain`: the peak is resolved to
+    round-off, or lies beyond the end of the bracket next to the best point; a kink,
+    where the largest singular value changes branch, gives no such prediction and the
+    search goes on), or
     when the bracket is 1e-11 relative (the value is then within ``(1e-11 / zeta)^2`` of
     the local maximum of a mode of damping ``zeta``: 1e-12 at ``zeta = 1e-5``). ``even``:
     the symmetry points of ``f`` (:func:`_parabola_gain`); a maximum at one of them is
@@ -270,14 +284,14 @@ def _polish(f, w0, wl, wr, f0, floor=0.0, even=()):
     for _ in range(80):
         if b - a <= xatol or _flat(pts, a, b, floor):
             break
-        gain, vertex = _parabola_gain(pts, even)
+        gain, vertex = _parabola_gain(pts, even, wl, wr)
         if gain <= 1e-14 * max(pts.values()):
             break
         # a parabolic trial point (kept only as a sample: the golden bracket below is
         # what guarantees progress), then the stopping test again
         if vertex is not None and a < vertex < b and vertex not in pts:
             pts[vertex] = f(vertex)
-            gain, _ = _parabola_gain(pts, even)
+            gain, _ = _parabola_gain(pts, even, wl, wr)
             if gain <= 1e-14 * max(pts.values()):
                 break
         if fc > fd:
