@@ -9,16 +9,24 @@ bound) and ``hi`` (feasible), and the bracket is shrunk until
 The next gamma is a regula falsi step (Illinois variant, Dowell and Jarratt 1971,
 doi:10.1007/BF01934364) on ``f(gamma) = rho(X_inf Y_inf) / gamma^2 - 1`` when both ends of
 the bracket have X_inf, Y_inf >= 0 (so f is known: negative at ``hi``, >= 0 at ``lo``);
-when ``lo`` failed by another condition, an extrapolation from the feasible side of a
-scalar that vanishes at a condition's boundary (see :func:`_boundary_root`); the test
-then goes just across the estimate (:func:`_place`), so that an accurate estimate closes
-the bracket; otherwise, or when two steps did
-not halve the bracket, a bisection step (geometric, ``sqrt(lo hi)``, which halves the
-*relative* width). The bracket itself is only ever updated by the feasibility test, so
-the answer does not depend on the interpolation; measured on 40 random plants (2-12
-states) the search takes 11-38 evaluations (median 15.5) for a relative bracket of
-1e-10, against 11-56 (median 17) with the regula falsi on the bracket's ends alone and
-36-45 for plain bisection.
+when ``lo`` failed by another condition, an estimate of the boundary of a condition from
+a scalar that vanishes there (see :func:`_boundary_root`: for X_inf or Y_inf escaping
+to infinity a regula falsi through both ends, Illinois-weighted like f, else an
+extrapolation from the feasible side); the test then goes just across the estimate
+(:func:`_place`), so that an accurate estimate closes the bracket; otherwise, or when
+two steps did not halve the bracket, a bisection step (geometric, ``sqrt(lo hi)``, which
+halves the *relative* width). The bracket itself is only ever updated by the
+feasibility test, so the answer does not depend on the interpolation; measured on 40
+random plants (2-12 states) the search takes 11-38 evaluations (median 15.5) for a
+relative bracket of 1e-10, against 11-56 (median 17) with the regula falsi on the
+bracket's ends alone and 36-45 for plain bisection. The two-sided estimate of the
+escape boundary cut the evaluations on 1012 plants (the textbook examples, 35 random
+plants and the synthesis stress family, whose optima are mostly on that boundary) from
+26487 to 18009 (sp211: 16 to 11), with the same gamma_opt to 4e-10 (the bracket's
+width) on every member in its well-conditioned realization but one that the assumption
+check refuses (an invariant zero at the data's precision on the axis), while the similar
+realizations, whose sign tests are unresolved near the optimum, moved within their known
+scatter of 1e-4.
 
 When the lower end is 0 (no Parrott bound), ``hi`` is divided by 10 until infeasible or
 below the absolute tolerance: gamma_opt = 0 is a legitimate answer (python-control's own
@@ -91,6 +99,7 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
     feasible_pts = [(hi, hi_result)]
     widths = [hi - lo]
     side = 0  # +1: lo was kept by the last step, -1: hi was kept
+    w_lo = 1.0  # Illinois weight of lo's rcond(U11) in the boundary estimate
     while True:
         tol = max(settings.riccati_gamma_rtol * hi, atol)
         if hi - lo <= tol:
@@ -100,7 +109,7 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
         if not stalled and f_lo is not None and f_hi is not None:
             root = _coupling_root(lo, hi, f_lo, f_hi, feasible_pts)
         elif not stalled and lo_result is not None:
-            root = _boundary_root(lo_result, feasible_pts, lo)
+            root = _boundary_root(lo_result, feasible_pts, lo, w_lo)
         g = _place(root, lo, hi, tol)
         if g is None:
             g = (lo * hi) ** 0.5 if lo > 0 else hi / 10.0
@@ -110,11 +119,13 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
         if r.feasible:
             hi, hi_result, f_hi = g, r, _f(r)
             feasible_pts.append((g, r))
-            if side == +1 and f_lo is not None:
-                f_lo *= 0.5      # Illinois: lo kept twice
+            if side == +1:       # Illinois: lo kept twice
+                w_lo *= 0.5
+                if f_lo is not None:
+                    f_lo *= 0.5
             side = +1
         else:
-            lo, lo_result, f_lo = g, r, _f(r)
+            lo, lo_result, f_lo, w_lo = g, r, _f(r), 1.0
             if side == -1 and f_hi is not None and f_lo is not None:
                 f_hi *= 0.5
             side = -1
@@ -171,7 +182,7 @@ def _secant_root(pts):
     return g1 - v1 * (g2 - g1) / (v2 - v1)
 
 
-def _boundary_root(lo_result, feasible_pts, lo):
+def _boundary_root(lo_result, feasible_pts, lo, w_lo):
     """Estimate of gamma_opt when ``lo`` failed by a condition other than rho(XY) < gamma^2.
 
     gamma_opt is the largest gamma at which one of the conditions fails. Two of them are
@@ -180,8 +191,11 @@ def _boundary_root(lo_result, feasible_pts, lo):
     - the condition ``lo`` failed, through a scalar that vanishes at its boundary and is
       nearly linear in gamma there: Hamiltonian eigenvalues meeting on the imaginary axis
       (their real parts go like sqrt(gamma - gamma_c): psi = (min |Re lambda| /
-      |lambda|)^2 of that Hamiltonian); X_inf (Y_inf) escaping to infinity (U11 singular,
-      then indefinite; X ~ 1/(gamma - gamma_c): psi = rcond(U11));
+      |lambda|)^2 of that Hamiltonian, extrapolated from the feasible side); X_inf (Y_inf)
+      escaping to infinity (U11 singular, then indefinite; X ~ 1/(gamma - gamma_c): psi =
+      rcond(U11), known on both sides: the zero of the line through ``(lo, -w_lo
+      rcond(U11))`` and the nearest feasible point, ``w_lo`` the Illinois weight that
+      halves when ``lo`` is kept twice, as well as the extrapolation);
     - the coupling condition, through ``rho(X Y)/gamma^2 - 1`` (the sb10fd example fails
       on a Hamiltonian below gamma_opt but has its optimum on this one).
 
@@ -202,9 +216,19 @@ def _boundary_root(lo_result, feasible_pts, lo):
     coupling = _secant_root([(g, _f(r)) for g, r in feasible_pts])
     if coupling is not None and lo < coupling < g_min:
         roots.append(coupling)
+    rc_lo = (lo_result.margins or {}).get(key, {}).get("rcond_U11") if field == "rcond_U11" else None
     if field is not None:
         psi = [(g, (r.margins or {}).get(key, {}).get(field)) for g, r in feasible_pts]
         pts = sorted((g, v ** power) for g, v in psi if v is not None)[:2]
+        if rc_lo is not None and pts:
+            # U11 passes through singularity at the boundary (X_inf decreases with gamma, so
+            # it loses X >= 0 only by escaping to infinity): rcond(U11) ~ c |gamma - gamma_c|
+            # on both sides, and the line through (lo, -rcond) and the nearest feasible point
+            # crosses zero in the bracket (from the feasible side alone, the secant fell
+            # short by 1e-5 relative again and again on sp211: rcond is convex there)
+            (g1, v1), v0 = pts[0], -w_lo * rc_lo
+            if v1 > v0:
+                roots.append(lo + (g1 - lo) * (-v0) / (v1 - v0))
         if len(pts) == 2 and pts[1][1] > pts[0][1]:   # psi grows away from the boundary
             roots.append(_secant_root(pts))
     return max(roots) if roots else None
