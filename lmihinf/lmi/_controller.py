@@ -152,6 +152,22 @@ def _balancing(R, S):
     return Lr @ Vt.T / np.sqrt(sig)[None, :]
 
 
+def _center(b, dt, gopt, gamma_design, settings, rec, keep):
+    """:func:`lmihinf.lmi._elimination.solve_center` at ``gamma_design`` (both
+    certificates, or the one ``keep`` does not fix); the solve recorded in ``rec``."""
+    cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
+    # a construction aid: MARGIN_EPS and the sparse null-space bases (a development
+    # comparison on 12 plants, not kept as a result file: the same strict margins as at
+    # lmi_eps with fewer iterations; the time is in benchmarks/results/lmi_vs_plain.json)
+    R, S, cm, info = solve_center(b, dt, gamma_design, cap, settings.replace(lmi_eps=_tuning.MARGIN_EPS),
+                                  sparse=True, keep=keep)
+    rec.update(status=info.status, iterations=info.iterations, build=info.build_time, solve=info.solve_time,
+               margin=None if cm is None else min(cm.values()))
+    if keep is not None:
+        rec["recentered"] = "S" if keep[0] == "R" else "R"
+    return R, S, cm
+
+
 def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
     """Stage 3 without a controller SDP (continuous time): a strictly feasible (R, S) at
     ``gamma_design`` in the state coordinates that balance gamma_opt's certificates, then
@@ -159,8 +175,10 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
     ControllerFailure otherwise.
 
     The (R, S): with ``attempt.center`` False the gamma-optimal certificates scaled to
-    the design level (:func:`lmihinf.lmi._elimination.scaled_optimum`, no SDP); else the
-    most interior point (:func:`lmihinf.lmi._elimination.solve_center`). The
+    the design level (:func:`lmihinf.lmi._elimination.scaled_optimum`, no SDP), and when
+    only one of them is not strictly feasible there, that one centered with the other
+    fixed (a half-size SDP); else the most interior point
+    (:func:`lmihinf.lmi._elimination.solve_center`). The
     coordinates: in a development comparison on 16 of the plants of
     benchmarks/lmi_vs_plain.py (not kept as a result file), the center was strictly
     feasible far more often in these coordinates than in the user's or the initially
@@ -179,22 +197,22 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
         rec = dict(phase="controller", source="explicit", center=False, weights=attempt.weights, status="optimal",
                    iterations=0, build=0.0, solve=0.0, gamma=gamma_design, margin=min(cm.values()))
         what = "the scaled gamma-optimal certificates"
+        bad = [k for k in ("R", "S") if not cm[f"center_{k}"] > 0]
+        if len(bad) == 1:
+            # One scaled certificate strictly feasible, the other not (the solver's
+            # inaccuracy on its LMI): center only the other -- the half-size SDP of
+            # solve_center(keep=...) -- rather than both in the next attempt.
+            keep = ("S", S) if bad == ["R"] else ("R", R)
+            R, S, cm = _center(b, prep.dt, gopt, gamma_design, settings, rec, keep)
+            what = f"the scaled gamma-optimal {keep[0]} with the center of {bad[0]}"
     else:
-        cap = max(gamma_design - gopt.gamma_opt, settings.lmi_backoff * gamma_design)
-        # a construction aid: MARGIN_EPS and the sparse null-space bases (a development
-        # comparison on 12 plants, not kept as a result file: the same strict margins as at
-        # lmi_eps with fewer iterations; the time is in benchmarks/results/lmi_vs_plain.json)
-        R, S, cm, info = solve_center(b, prep.dt, gamma_design, cap, settings.replace(lmi_eps=_tuning.MARGIN_EPS),
-                                      sparse=True)
-        rec = dict(phase="controller", source="explicit", center=True, weights=attempt.weights, status=info.status,
-                   iterations=info.iterations, build=info.build_time, solve=info.solve_time, gamma=gamma_design,
-                   margin=None if cm is None else min(cm.values()))
+        rec = dict(phase="controller", source="explicit", center=True, weights=attempt.weights, gamma=gamma_design)
+        R, S, cm = _center(b, prep.dt, gopt, gamma_design, settings, rec, None)
         what = "the center of the elimination LMIs"
-        if cm is None:
-            stats["solves"].append(rec)
-            raise ControllerFailure("solver", f"{what} at gamma={gamma_design:.10g}: no iterate (status "
-                                    f"{info.status!r})", info.status)
     stats["solves"].append(rec)
+    if cm is None:
+        raise ControllerFailure("solver", f"{what} at gamma={gamma_design:.10g}: no iterate (status "
+                                f"{rec['status']!r})", rec["status"])
     if not min(cm.values()) > 0:
         raise ControllerFailure("solver", f"{what} at gamma={gamma_design:.10g} are not strictly feasible "
                                 f"(margin {min(cm.values()):.3e})", rec["status"])

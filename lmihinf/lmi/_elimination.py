@@ -168,13 +168,16 @@ def solve_elimination(b, dt, settings, sparse=True, defaults=False):
     return Elimination(gv, Rv, Sv, info, margins, duals[0], duals[1], TR, TS)
 
 
-def solve_center(b, dt, gamma, cap, settings, sparse=False):
+def solve_center(b, dt, gamma, cap, settings, sparse=False, keep=None):
     """The most interior (R, S) of (4.18)-(4.20) at the fixed level ``gamma``.
 
     ``max t`` subject to ``LR <= -t I``, ``LS <= -t I``, ``[[R, I], [I, S]] >= t I`` and
     ``t <= cap`` (the cap keeps the problem bounded without a bound on R, S, which would
-    bias the point on stiff plants). The iterate is a construction aid, never a
-    certificate: the caller checks its margins in floating point.
+    bias the point on stiff plants). With ``keep=("R", R0)`` (or ``("S", S0)``) that
+    certificate is fixed and only the other one is centered: half the unknowns, and one
+    projected LMI instead of two (the fixed one's margin is evaluated, not optimized).
+    The iterate is a construction aid, never a certificate: the caller checks its
+    margins in floating point.
 
     Returns
     -------
@@ -184,9 +187,11 @@ def solve_center(b, dt, gamma, cap, settings, sparse=False):
     """
     t0 = time.perf_counter()
     t = cp.Variable()
-    R, S, LR, LS, Cp, TR, TS = _posed(b, dt, gamma, settings, sparse)
-    cons = [_sym(LR) << -t * np.eye(LR.shape[0]), _sym(LS) << -t * np.eye(LS.shape[0]),
-            Cp >> t * np.eye(Cp.shape[0]), t <= cap]
+    R, S, LR, LS, Cp, TR, TS = _posed(b, dt, gamma, settings, sparse, keep)
+    cons = [Cp >> t * np.eye(Cp.shape[0]), t <= cap]
+    for name, L in (("R", LR), ("S", LS)):
+        if keep is None or keep[0] != name:
+            cons.append(_sym(L) << -t * np.eye(L.shape[0]))
     info = solve(cp.Problem(cp.Maximize(t), cons), settings, build_time=time.perf_counter() - t0)
     if R.value is None or S.value is None:
         return None, None, None, info
@@ -216,13 +221,15 @@ def _sym(M):
     return 0.5 * (M + M.T)  # exact symmetry of the cone arguments
 
 
-def _posed(b, dt, gamma, settings, sparse):
+def _posed(b, dt, gamma, settings, sparse, keep=None):
     """The variables R, S and the expressions (4.18)-(4.20) at ``gamma`` (a number or a
-    cvxpy variable), with the projections used."""
+    cvxpy variable), with the projections used; ``keep=(name, value)`` makes R or S a
+    constant (a cvxpy Constant, whose ``.value`` reads like a variable's)."""
     n = b["A"].shape[0]
     TR, TS = _projections(b, settings.rank_rtol, sparse)
-    R = cp.Variable((n, n), symmetric=True)
-    S = cp.Variable((n, n), symmetric=True)
+    fixed = {} if keep is None else {keep[0]: cp.Constant(_sym(keep[1]))}
+    R = fixed.get("R", cp.Variable((n, n), symmetric=True))
+    S = fixed.get("S", cp.Variable((n, n), symmetric=True))
     LR, LS, Cp = elimination_lmis(b, dt, R, S, gamma, TR, TS, cp.bmat, np.eye)
     return R, S, LR, LS, Cp, TR, TS
 
