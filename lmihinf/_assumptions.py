@@ -189,6 +189,33 @@ def _pencil_rel_smin(A, B, C, D, s):
     return sv[-1] / max(sv[0], np.finfo(float).tiny) if sv.size else 1.0
 
 
+def _block_scaled(A, B, C, D):
+    """``(A, B / beta, C / c, D / (beta c))`` with powers of 2 that give B and C the norm
+    of A: the same zeros, and a pencil whose relative singular values measure a blockwise
+    relative perturbation of the data. Unscaled, a C of norm 1e3 beside an A of norm 10
+    (a random similarity of a sampled weight, tests/stress_synthesis.py) makes the whole
+    pencil's round-off level 1e2 times A's, and a zero 1e-9 inside the unit circle,
+    resolved by the data to 1e-13, looked as if it were on the circle."""
+    na = np.linalg.norm(A, 2) if A.size else 0.0
+    if not na > 0:
+        return A, B, C, D
+
+    def power(M):
+        nm = np.linalg.norm(M, 2) if M.size else 0.0
+        return 2.0 ** np.round(np.log2(nm / na)) if nm > 0 else 1.0
+
+    beta, c = power(B), power(C)
+    return A, B / beta, C / c, D / (beta * c)
+
+
+def _nearest(z, i, b):
+    """Whether ``z[i]`` is (within a factor 10) the zero nearest to the boundary point
+    ``b``: the pencil's rank at ``b`` then speaks of it, not of a neighbour that is much
+    closer (a stable zero at 0.999 beside one at 1 - 1e-9)."""
+    d = np.abs(np.asarray(z) - b)
+    return bool(d[i] <= 10.0 * np.min(d))
+
+
 def _project_to_boundary(z, dt):
     z = complex(z)
     if dt > 0:
@@ -507,13 +534,15 @@ def check_assumptions(P, settings=None):
         # boundary zero (a stiff but regular problem).
         near = _on_boundary(z, dt, settings) if z.size else np.zeros(0, bool)
         dtol = _data_tol(Aa.shape[0] + Bb.shape[1] + Cc.shape[0])
+        pencil = _block_scaled(Aa, Bb, Cc, Dd)
         for i, zi in enumerate(z):
-            if not near[i] and abs(zi - _project_to_boundary(zi, dt)) <= 1e-6 * (pscale + abs(zi)):
-                near[i] = _pencil_rel_smin(Aa, Bb, Cc, Dd, _project_to_boundary(zi, dt)) <= dtol
+            b = _project_to_boundary(zi, dt)
+            if not near[i] and abs(zi - b) <= 1e-6 * (pscale + abs(zi)) and _nearest(z, i, b):
+                near[i] = _pencil_rel_smin(*pencil, b) <= dtol
         on = z[near] if z.size else z
         if on.size:
             # how marginal the decision is: the pencil's relative rank margin on the boundary
-            margin = min(_pencil_rel_smin(Aa, Bb, Cc, Dd, _project_to_boundary(zi, dt)) for zi in on)
+            margin = min(_pencil_rel_smin(*pencil, _project_to_boundary(zi, dt)) for zi in on)
             details = (f"zero(s) on the {boundary}: {_fmt_list(on)} (smallest relative singular "
                        f"value of the pencil there: {margin:.1e})")
         elif z.size:

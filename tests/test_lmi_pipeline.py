@@ -58,8 +58,12 @@ RIC = Attempt(source="riccati")
     # then the ladder continues as after the change of variables
     (RIC, "solver", False, (Attempt(level=1),)),
     (RIC, "verification", True, (Attempt(weights=False),)),
-    # only once: later attempts follow the ladder
-    (Attempt(level=1), "solver", False, (Attempt(level=2),)),
+    # at every backoff level of the normalized ladder (a central controller 0.5 % above
+    # the optimum of a near-integrator plant failed its verification, 1 % passed)
+    (Attempt(level=1), "solver", False, (Attempt(level=1, source="riccati"),)),
+    (Attempt(level=1, source="riccati"), "verification", False, (Attempt(level=2),)),
+    # not in the ladder without the normalization
+    (Attempt(level=1, weights=False), "solver", False, (Attempt(level=2, weights=False),)),
 ])
 def test_recovery_policy_table_regular_plant(attempt, failure, fixed, expected):
     assert after(attempt, failure, fixed, regular=True) == expected
@@ -104,7 +108,7 @@ def test_recovery_policy_terminates_and_rejects_unknown_failures():
         assert a not in seen
         seen.append(a)
         queue = list(after(a, "verification", regular=True)) + queue
-    assert len(seen) == 3 + 1 + 2 * (LAST + 1)
+    assert len(seen) == 3 + 3 * (LAST + 1)
     with pytest.raises(ValueError, match="failure"):
         after(Attempt(), "bogus")
 

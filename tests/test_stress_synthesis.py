@@ -79,6 +79,31 @@ def test_same_optimum_in_two_realizations(m):
     np.testing.assert_allclose(g2, g1, rtol=1e-8, atol=0)
 
 
+def test_similar_realization_of_a_sampled_near_integrator_is_not_refused():
+    # W1's pole at z = 1 - 1e-9 (s = -1e-7 sampled at 10 ms) is an invariant zero of
+    # (A, B1, C2, D21); after a similarity with cond(T) = 100 the realization's C2 is 1e2
+    # times larger than its A, and the zero, computed to 4e-14 (eigenvalue condition 32),
+    # was called "on the unit circle" with its neighbour at 0.999 -- the Riccati method
+    # refused the plant and the LMI's gamma_opt was 1.9405 (trust.json, 2026-12-18). Both
+    # realizations must give the Riccati optimum (1e-8 apart), the LMI the same gamma_opt
+    # (1e-6), and every claim must hold against the 30-digit norm
+    pair = [ss.Member("lag2", 1e-8, False, "lead", "SKS", 0.01, real) for real in ("augw", "similar")]
+    opts = []
+    for m in pair:
+        pl, P = _plant(m)
+        assert lmihinf.check_assumptions(P)["zeros_21"].passed
+        r = _riccati(P)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+            rl = lmihinf.hinfsyn(P, method="lmi")
+        for res in (r, rl):
+            assert res.verification.passed
+            assert res.gamma >= ss.hp_norm(pl, _K(res)) * (1.0 - 1e-8)
+        opts.append((r.gamma_opt, rl.gamma_opt))
+    np.testing.assert_allclose(opts[1][0], opts[0][0], rtol=1e-8, atol=0)
+    np.testing.assert_allclose([opts[0][1], opts[1][1]], [opts[0][0]] * 2, rtol=1e-6, atol=0)
+
+
 @pytest.mark.parametrize("m", ss.singular_members(), ids=lambda m: m.key)
 def test_singular_member_gets_a_specific_exception(m):
     pl, P = _plant(m)

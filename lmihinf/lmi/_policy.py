@@ -78,11 +78,13 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
 
     Rules: a failed explicit construction from the scaled gamma-optimal certificates is
     followed by the one from the center; a failed one from the center is repeated in the user's coordinates, then
-    followed by the change of variables at the same level; on a regular plant, a failed first attempt is followed by the central
-    controller of the Riccati formulas at the same ``gamma_design`` (backing off costs
-    more than changing the construction: measured on the DC-motor and sampled S/KS/T
-    plants, benchmarks/results/lmi_vs_plain.json); a failed Riccati attempt continues
-    the ladder as its change-of-variables attempt would have. An ill-posed loop is
+    followed by the change of variables at the same level; on a regular plant, a failed change of variables (R/S
+    normalized, at any backoff level) is followed by the central controller of the
+    Riccati formulas at the same ``gamma_design`` (backing off costs more than changing
+    the construction: measured on the DC-motor and sampled S/KS/T plants,
+    benchmarks/results/lmi_vs_plain.json; and near a near-integrator weight the central
+    controller itself may need the next level); a failed Riccati attempt continues the
+    ladder as its change-of-variables attempt would have. An ill-posed loop is
     re-posed with ``D_K = 0``; otherwise the next backoff level with the R/S
     normalization; when the levels run out, the whole ladder once more without it
     (degenerate certificates of singular plants).
@@ -99,7 +101,7 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
                                                                                    weights=True),)
     if attempt.source == "riccati":
         return after(replace(attempt, source="cov"), "solver", fixed_gamma)
-    if regular and attempt == Attempt() and failure != "ill_posed":
+    if regular and attempt == Attempt(level=attempt.level) and failure != "ill_posed":
         return (replace(attempt, source="riccati"),)
     if failure == "ill_posed":
         return () if attempt.strictly_proper else (replace(attempt, strictly_proper=True),)
