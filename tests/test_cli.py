@@ -311,8 +311,8 @@ def test_complex_plant_with_zero_imaginary_part_is_designed(tmp_path):
 
 def test_default_designs_print_no_warning(tmp_path):
     """The main job's designs on built-in defaults (issue 17): no warning on either stream;
-    the unit-weight controller that destabilized the 4-mode robot is backed off, and the
-    summary says so."""
+    both loops with the 4-mode robot stable, and a unit-weight controller backed off for
+    it (test_job.py: the Riccati method's at 0.1 %) is said so by the summary."""
     proc = cli("manipulator", "--no-sim", "--out", tmp_path / "o")
     assert proc.returncode == 0, proc.stderr
     assert "WARNING" not in proc.stdout and "Warning" not in proc.stderr, proc.stdout + proc.stderr
@@ -320,8 +320,8 @@ def test_default_designs_print_no_warning(tmp_path):
     for key in ("default_design", "paper_weights_design"):
         assert rep[key]["robot_loop_simulation_model"]["stable"], key
     sp = rep["paper_weights_design"]["spillover"]
-    assert sp["backoff"] is not None and not sp["tried"][0]["stable"]
-    assert "paper's unit-weight design: controller built 2% above gamma_opt" in proc.stdout
+    assert (sp is not None) == ("paper's unit-weight design: controller built" in proc.stdout)
+    assert sp is None or (sp["backoff"] is not None and not sp["tried"][0]["stable"])
 
 
 # --- --out: probed before any work; a failed run leaves nothing behind ---

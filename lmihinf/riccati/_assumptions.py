@@ -9,6 +9,9 @@ image's D12, D21 are ``P12(-1)``, ``P21(-1)`` (or ``P12(1)``, ``P21(1)``), and
 
 from __future__ import annotations
 
+import numpy as np
+import scipy.linalg as sla
+
 from .._errors import AssumptionError, InfeasibleError
 
 __all__ = ["require_regular", "LMI_HINT"]
@@ -62,10 +65,30 @@ def _raise_stabilizability(P, stab):
                    detectable=lambda: stabilizable(b["A"].T, b["C2"].T, P.dt))
     text = lambda items: "; ".join(f"{it.name} fails ({it.details}); the assumption says {it.meaning}"  # noqa: E731
                                    for it in items)
-    hard = [it for it in stab if not witness[it.key]()]
+    hard = [it for it in stab if not witness[it.key]() and _resolved_beyond(b["A"], it.data["failing_modes"], P.dt)]
     if hard:
         raise InfeasibleError("no stabilizing controller exists: " + text(hard))
     raise AssumptionError(
         "a mode on the stability boundary to the data's precision: " + text(stab) + ", but a stabilizing "
         "gain exists (its closed loop computes as stable), so the plant is neither clearly stabilizable nor "
         f"clearly not; the Riccati method needs a margin from the boundary. {LMI_HINT}.")
+
+
+def _resolved_beyond(A, modes, dt):
+    """Whether some failing mode lies beyond the stability boundary by more than its
+    round-off radius ``kappa * 64 eps * ||A||`` (kappa its eigenvalue condition number).
+    A double weight pole 5e-11 inside the unit circle, which a similarity splits by ~1e-8
+    to both sides (kappa ~ 1e8), is not resolved: "no stabilizing controller exists"
+    would be a claim the data cannot support (tests/stress_synthesis.py, W1^2 members)."""
+    from .._assumptions import _DATA_PRECISION
+
+    lam, W, V = sla.eig(A, left=True, right=True)
+    normA = np.linalg.norm(A, 2)
+    for mode in np.atleast_1d(modes):
+        i = int(np.argmin(np.abs(lam - mode)))
+        w, v = W[:, i], V[:, i]
+        kappa = np.linalg.norm(w) * np.linalg.norm(v) / max(abs(np.vdot(w, v)), np.finfo(float).tiny)
+        beyond = abs(lam[i]) - 1.0 if dt > 0 else lam[i].real
+        if beyond > kappa * _DATA_PRECISION * normA:
+            return True
+    return False
