@@ -61,7 +61,7 @@ def newton_stabilizing(Ham, Habs, X0, settings):
     for step in range(1, _MAX_STEPS + 1):
         Ac = A0 + G @ X
         try:
-            D = sla.solve_continuous_lyapunov(Ac.T, -_residual(A0, G, Q, X))
+            D = _lyapunov(Ac, -_residual(A0, G, Q, X))
         except (np.linalg.LinAlgError, ValueError):
             return None
         if not np.all(np.isfinite(D)):
@@ -88,7 +88,7 @@ def newton_stabilizing(Ham, Habs, X0, settings):
     if not np.all(margin > 0):
         return None
     try:
-        err = sla.solve_continuous_lyapunov(Ac.T, -bound)
+        err = _lyapunov(Ac, -bound)
     except (np.linalg.LinAlgError, ValueError):
         return None
     # X is not known better than the last correction, nor than the rounding of the updates
@@ -98,6 +98,18 @@ def newton_stabilizing(Ham, Habs, X0, settings):
              if np.all(np.isfinite(err)) else np.inf)
     rel = float(np.min(-ev.real / np.maximum(np.abs(ev), _EPS * np.linalg.norm(Ac, 1))))
     return X, {"newton_steps": step, "closed_loop_re_rel": rel, "roundoff": level}
+
+
+def _lyapunov(Ac, F):
+    """``Z`` with ``Ac^T Z + Z Ac = F``; exactly 0 for ``F = 0`` without a solve.
+
+    A zero right-hand side is common, not a corner case: Y_inf of an S/KS design is 0 and
+    so is J_inf's constant term (:mod:`._hamiltonian`), so the residual, the Newton step
+    and the round-off bound all vanish, and the two Lyapunov solves cost more than the
+    rest of the test at that gamma (measured: sp211, 8 of its 11 gammas)."""
+    if not F.any():
+        return np.zeros_like(F)
+    return sla.solve_continuous_lyapunov(Ac.T, F)
 
 
 def _residual(A0, G, Q, X):
