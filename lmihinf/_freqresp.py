@@ -2,7 +2,10 @@ r"""``sigma_max`` of a transfer matrix at a point, accurate for the data as give
 
 :class:`Response` evaluates ``G(p) = C (p I - A)^{-1} B + D`` two ways:
 
-- :meth:`Response.exact`: LU factorization of ``p I - A`` on ``A``'s own entries (no
+- :meth:`Response.exact_many`: a plain double-precision solve with a rigorous error
+  bound, kept where the bound is below ``_PLAIN_RTOL`` (or certifies the point below the
+  largest value or a given level); elsewhere LU factorization of ``p I - A`` on ``A``'s
+  own entries (no
   similarity: a Schur or Hessenberg form is exact only up to ``eps ||A||``, which moves a
   lightly damped pole by more than its damping on an ill-conditioned realization), then
   iterative refinement with residuals ``B - (p I - A) x`` computed in twice the working
@@ -16,6 +19,9 @@ r"""``sigma_max`` of a transfer matrix at a point, accurate for the data as give
 - :meth:`Response.screen`: cheap values at many points, only to choose which points get
   the exact evaluation; modal form ``C V (p - lambda)^{-1} V^{-1} B + D`` (vectorized) when
   ``V`` is well conditioned, else triangular solves with the complex Schur form.
+
+Both are batched over the points (one LAPACK call per step for all of them): for the
+small systems of a verification, the cost of a call is its Python overhead.
 
 References
 ----------
@@ -43,8 +49,6 @@ _MAX_REFINE = 6
 # a plain solve is kept when its estimated relative error is below this (far below
 # hinfnorm's rtol; the twice-precision path is ~10x the cost)
 _PLAIN_RTOL = 1e-13
-# consecutive inaccurate plain solves after which only the refined one is tried
-_PLAIN_TRIES = 3
 
 
 def _two_sum(a, b):
@@ -137,7 +141,6 @@ class Response:
         self.n = n
         self._modal = None
         self._schur = None
-        self._plain_failures = 0
         self._Asplit, self._Csplit = _split(A), _split(C)
         if n == 0:
             self.poles = np.zeros(0, complex)
@@ -191,47 +194,6 @@ class Response:
                 break
         return x_hi, x_lo
 
-    def _plain(self, p):
-        """``G(p)`` by one double-precision solve, or None if it may be inaccurate.
-
-        The correction ``d = (p I - A)^{-1} r`` from the residual ``r`` computed in double
-        estimates the solve's forward error (within the residual's own rounding,
-        ``eps |p I - A| |x|``, which it also bounds); with the rounding of ``C x`` itself
-        this bounds the error of ``G``. Accepted when below ``_PLAIN_RTOL ||G||``.
-        """
-        A, B, C, D, n = self.A, self.B, self.C, self.D, self.n
-        M = p * np.eye(n) - A
-        try:
-            lu = sla.lu_factor(M, check_finite=False)
-        except (ValueError, np.linalg.LinAlgError):
-            return None
-        x = sla.lu_solve(lu, B, check_finite=False)
-        r = B - M @ x
-        noise = _EPS * (np.abs(M) @ np.abs(x) + np.abs(B))
-        d = sla.lu_solve(lu, np.abs(r) + noise, check_finite=False)
-        G = C @ x + D
-        err = np.abs(C) @ np.abs(d) + _EPS * (np.abs(C) @ np.abs(x) + np.abs(D))
-        g = norm2(G)
-        if np.all(np.isfinite(G)) and norm2(err) <= _PLAIN_RTOL * g:
-            return G
-        return None
-
-    def matrix(self, p):
-        """``G(p)`` (``p = inf``: ``D``), accurate to a few ulps (see the module doc)."""
-        if np.isinf(p) or self.n == 0:
-            return self.D.astype(complex)
-        # A plain solve costs a tenth of the refined one. Its accuracy varies with the
-        # point: on the sb10fd closed loop it fails only at DC (C x cancels against D),
-        # so one failure must not condemn the other frequencies; after several in a row
-        # (a badly conditioned realization) the refined solve is used directly.
-        if self._plain_failures < _PLAIN_TRIES:
-            G = self._plain(p)
-            if G is not None:
-                self._plain_failures = 0
-                return G
-            self._plain_failures += 1
-        return self._refined_many(np.array([p], complex))[0]
-
     def _refined_many(self, P):
         """``G(p)`` at the points ``P`` (k, finite) from the refined solve
         (:meth:`_solve_many`), ``C x + D`` in twice the precision: (k, q, m) complex.
@@ -251,12 +213,7 @@ class Response:
         Y = _dot2(C, X, (D0, lo), (), self._Csplit)
         return Y[:, :, :m] + 1j * Y[:, :, m:]
 
-    def exact(self, p):
-        """``sigma_max(G(p))`` for one complex point (``inf``: ``sigma_max(D)``)."""
-        G = self.matrix(p)
-        return norm2(G)
-
-    def exact_many(self, points, below=None):
+    def exact_many(self, points, below=None, every=False):
         """The largest ``sigma_max`` over several points, exact, and where it is attained:
         values of which the largest is :meth:`exact`'s.
 
@@ -264,10 +221,11 @@ class Response:
         (batched too) is used only where a plain one is not accurate enough and the point
         may attain the largest value: a point whose plain value plus its error bound is
         below another point's plain value minus its bound keeps its plain value -- not
-        exact, but certified below the largest (every caller looks for the peak).
+        exact, but certified below the largest (the callers look for the peak).
         ``below``: a level; a point whose plain value plus its error bound is under it
         keeps its plain value too, so that a search that only asks which points reach a
-        level refines those that might."""
+        level refines those that might. ``every``: exact values at every point (a
+        search that interpolates them)."""
         points = np.asarray(points, complex).ravel()
         out = np.empty(points.size)
         if self.D.size == 0:
@@ -284,8 +242,10 @@ class Response:
             out[idx] = g
             bounded = np.isfinite(g) & np.isfinite(e)
             # the largest value is at least every bounded point's plain value minus its bound
-            floor = max(np.max(g - e, where=bounded, initial=-np.inf),
-                        np.max(out[~fin], initial=-np.inf), -np.inf if below is None else below)
+            floor = -np.inf if below is None else below
+            if not every:
+                floor = max(floor, np.max(g - e, where=bounded, initial=-np.inf),
+                            np.max(out[~fin], initial=-np.inf))
             low = ~ok & bounded & (g + e < floor)
             bad = idx[~(ok | low)]
             if bad.size:
@@ -293,8 +253,15 @@ class Response:
         return out
 
     def _plain_many(self, P):
-        """:meth:`_plain` at the points ``P`` at once: ``(G, ok, sigma, bound)`` with ``G``
-        (k, q, m), ``sigma`` its largest singular values and ``bound`` their error bounds."""
+        """``G(p)`` by one double-precision solve at each point of ``P`` (one batched call):
+        ``(G, ok, sigma, bound)`` with ``G`` (k, q, m), ``sigma`` its largest singular
+        values, ``bound`` their error bounds and ``ok`` where that is below
+        ``_PLAIN_RTOL sigma``.
+
+        The correction ``d = (p I - A)^{-1} r`` from the residual ``r`` computed in double
+        estimates the solve's forward error (within the residual's own rounding,
+        ``eps |p I - A| |x|``, which it also bounds); with the rounding of ``C x`` itself
+        this bounds the error of ``G``."""
         A, B, C, D, n = self.A, self.B, self.C, self.D, self.n
         k = P.size
         M = P[:, None, None] * np.eye(n)[None] - A[None]

@@ -278,7 +278,7 @@ def _polish(f, w0, wl, wr, f0, floor=0.0, even=()):
     g = (np.sqrt(5) - 1) / 2
     a, b = wl, wr
     c, d = b - g * (b - a), a + g * (b - a)
-    fc, fd = f(c), f(d)
+    fc, fd = f([c, d])
     pts[c], pts[d] = fc, fd
     xatol = 1e-11 * max(abs(wl), abs(wr), 1e-300)
     for _ in range(80):
@@ -287,23 +287,28 @@ def _polish(f, w0, wl, wr, f0, floor=0.0, even=()):
         gain, vertex = _parabola_gain(pts, even, wl, wr)
         if gain <= 1e-14 * max(pts.values()):
             break
-        # a parabolic trial point (kept only as a sample: the golden bracket below is
-        # what guarantees progress), then the stopping test again
-        if vertex is not None and a < vertex < b and vertex not in pts:
-            pts[vertex] = f(vertex)
+        # the golden step's new point and a parabolic trial point in one batch (the trial
+        # is kept only as a sample: the golden bracket is what guarantees progress), then
+        # the stopping test again
+        left = fc > fd
+        if left:
+            b, d, fd = d, c, fc
+            c = new = b - g * (b - a)
+        else:
+            a, c, fc = c, d, fd
+            d = new = a + g * (b - a)
+        trial = [vertex] if vertex is not None and a < vertex < b and vertex not in pts else []
+        vals = f([new] + trial)
+        pts[new] = vals[0]
+        if left:
+            fc = vals[0]
+        else:
+            fd = vals[0]
+        if trial:
+            pts[vertex] = vals[1]
             gain, _ = _parabola_gain(pts, even, wl, wr)
             if gain <= 1e-14 * max(pts.values()):
                 break
-        if fc > fd:
-            b, d, fd = d, c, fc
-            c = b - g * (b - a)
-            fc = f(c)
-            pts[c] = fc
-        else:
-            a, c, fc = c, d, fd
-            d = a + g * (b - a)
-            fd = f(d)
-            pts[d] = fd
     w_best = max(pts, key=pts.get)
     if pts[w_best] > f0:
         return float(w_best), float(pts[w_best])
@@ -336,7 +341,7 @@ def _windows(lam, dt):
 
 
 class _Search:
-    """Exact ``sigma_max`` on the data (``Response.exact``) with screening, by frequency."""
+    """Exact ``sigma_max`` on the data (``Response.exact_many``) with screening, by frequency."""
 
     def __init__(self, resp, dt):
         self.resp, self.dt = resp, dt
@@ -349,11 +354,8 @@ class _Search:
         bc = np.linalg.norm(B, 1) * np.linalg.norm(C, 1) / na if na > 0 else 0.0
         self.floor = 64 * _EPS ** 2 * (bc + (np.linalg.norm(D, 1) if D.size else 0.0))
 
-    def exact(self, w):
-        return self.resp.exact(_points([w], self.dt)[0])
-
-    def exact_many(self, w, below=None):
-        return self.resp.exact_many(_points(np.asarray(w, float), self.dt), below)
+    def exact_many(self, w, below=None, every=False):
+        return self.resp.exact_many(_points(np.asarray(w, float), self.dt), below, every)
 
     def best(self, w, keep):
         """Exact values at the ``keep`` most promising of the frequencies ``w``."""
@@ -391,7 +393,7 @@ class _Search:
             if vals[k] > f0:
                 edges = np.concatenate([[wl], grid, [wr]])
                 w0, f0, wl, wr = float(grid[k]), float(vals[k]), float(edges[k]), float(edges[k + 2])
-        return _polish(self.exact, w0, wl, wr, f0, self.floor, self.even)
+        return _polish(lambda ws: self.exact_many(ws, every=True), w0, wl, wr, f0, self.floor, self.even)
 
 
 def _level_set(S, g_lb, w_pk, H, r, dt):
@@ -545,9 +547,6 @@ class _Scaled:
 
     def screen(self, points):
         return self.S.resp.screen(points) / self.f
-
-    def exact(self, w):
-        return self.S.exact(w) / self.f
 
     def exact_many(self, w, below=None):
         return self.S.exact_many(w, None if below is None else below * self.f) / self.f

@@ -103,12 +103,12 @@ def _solve_schur(Ham, settings, Habs):
         # LAPACK's reordering moved eigenvalues across the axis: they sit (numerically) on it
         return None, "eigenvalues on the imaginary axis (Schur reordering failed)", {}
     # LAPACK's standardized quasi-triangular form: diag(T) holds the real parts
-    re = np.diag(T)
-    hnorm = np.linalg.norm(Ham, 1)
+    re = T.diagonal()
+    hnorm = _norm1(Ham)
     mod = np.abs(re)
     # |lambda|: 2x2 blocks [[a, b], [c, a]] have eigenvalues a +- i sqrt(-b c)
     im = np.zeros(2 * n)
-    k = np.flatnonzero(np.diag(T, -1))
+    k = np.flatnonzero(T.diagonal(-1))
     im[k] = im[k + 1] = np.sqrt(np.abs(T[k, k + 1] * T[k + 1, k]))
     absl = np.hypot(re, im)
     axis_tol = settings.axis_rtol * absl + 100 * _EPS * hnorm
@@ -122,20 +122,21 @@ def _solve_schur(Ham, settings, Habs):
     info["inertia"] = _subspace_inertia(U, d)
     U = U * d[:, None]
     U11, U21 = U[:n, :n], U[n:, :n]
-    lu = sla.lu_factor(U11, check_finite=False)
-    rc = float(sla.lapack.dgecon(lu[0], np.linalg.norm(U11, 1), norm="1")[0])
+    # LAPACK directly (scipy's lu_factor / lu_solve wrappers cost more than the 4 x 4 LU)
+    lu, piv, _ = sla.lapack.dgetrf(U11)
+    rc = float(sla.lapack.dgecon(lu, _norm1(U11), norm="1")[0])
     info["rcond_U11"] = rc
     if not rc > 10 * _EPS:
         return None, "U11 singular (not in dom(Ric))", info
-    X = sla.lu_solve(lu, U21.T, trans=1, check_finite=False).T   # U11^T X^T = U21^T
+    X = sla.lapack.dgetrs(lu, piv, U21.T, trans=1)[0].T   # U11^T X^T = U21^T
     # round-off level of X itself (X = 0 is common, e.g. Y_inf = 0 when D21 is square):
     # X = diag(d2) X~ diag(d1)^{-1} with X~ of unit scale, computed with error ~ eps / rcond
     # (the conditioning of the Riccati equation itself is added by reexamine() when a
     # test fails at this level)
     dratio = float(np.max(d[n:]) / np.min(d[:n]))
     floor = 1e3 * _EPS * dratio / rc
-    xn = np.linalg.norm(X, 1)
-    asym = np.linalg.norm(X - X.T, 1)
+    xn = _norm1(X)
+    asym = _norm1(X - X.T)
     info["asymmetry"] = float(asym / max(xn, floor))
     info["roundoff"] = floor
     if asym > settings.riccati_psd_rtol ** 0.5 * xn + floor:
@@ -145,6 +146,12 @@ def _solve_schur(Ham, settings, Habs):
         if asym > settings.riccati_psd_rtol ** 0.5 * xn + info["roundoff"]:
             return None, "solution not symmetric (stable subspace not Lagrangian)", info
     return (X + X.T) / 2, "ok", info
+
+
+def _norm1(M):
+    """``np.linalg.norm(M, 1)`` (the largest column sum) of a non-empty matrix, without its
+    dispatch."""
+    return float(np.abs(M).sum(axis=0).max())
 
 
 def _schur_lhp(Ham):
