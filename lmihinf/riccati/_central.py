@@ -27,6 +27,7 @@ import scipy.linalg as sla
 
 from .._errors import AssumptionError
 from ._hamiltonian import l2_offset
+from ._ric import gains
 
 __all__ = ["central_controller"]
 
@@ -59,7 +60,7 @@ def central_controller(N, feas, settings):
     ----------
     N : NormalizedPlant
     feas : Feasibility
-        A feasible test result (carries X, Y, F, L at ``feas.gamma``).
+        A feasible test result (carries X, Y at ``feas.gamma``; F, L from :func:`._ric.gains`).
 
     Raises
     ------
@@ -67,7 +68,8 @@ def central_controller(N, feas, settings):
         The D22 loop shift is ill posed (``I + D^11 D22`` singular).
     """
     g2 = feas.gamma ** 2
-    X, Y, F, L = feas.X, feas.Y, feas.F, feas.L
+    X, Y = feas.X, feas.Y
+    F, L = gains(N, feas)
     A, B1, B2, C2 = N.A, N.B1, N.B2, N.C2
     n, nw, nu, ny = A.shape[0], B1.shape[1], B2.shape[1], C2.shape[0]
     nz = N.C1.shape[0]

@@ -33,7 +33,7 @@ from .._norms import norm2
 from ._hamiltonian import j_hamiltonian
 from ._newton import newton_stabilizing
 
-__all__ = ["Feasibility", "feasibility", "solve_ham", "reexamine"]
+__all__ = ["Feasibility", "feasibility", "gains", "solve_ham", "reexamine"]
 
 _EPS = np.finfo(float).eps
 
@@ -52,8 +52,6 @@ class Feasibility:
     reason: str
     X: np.ndarray | None = None
     Y: np.ndarray | None = None
-    F: np.ndarray | None = None
-    L: np.ndarray | None = None
     margins: dict | None = None
 
 
@@ -108,13 +106,13 @@ def _solve_schur(Ham, settings, Habs):
     mod = np.abs(re)
     # |lambda|: 2x2 blocks [[a, b], [c, a]] have eigenvalues a +- i sqrt(-b c)
     im = np.zeros(2 * n)
-    k = np.flatnonzero(T.diagonal(-1))
+    k = T.diagonal(-1).nonzero()[0]
     im[k] = im[k + 1] = np.sqrt(np.abs(T[k, k + 1] * T[k + 1, k]))
     absl = np.hypot(re, im)
     axis_tol = settings.axis_rtol * absl + 100 * _EPS * hnorm
-    min_re = float(np.min(mod / np.maximum(absl, _EPS * hnorm))) if n else 1.0
+    min_re = float((mod / np.maximum(absl, _EPS * hnorm)).min()) if n else 1.0
     info = {"min_abs_re_rel": min_re}
-    if np.any(mod <= axis_tol):
+    if (mod <= axis_tol).any():
         return None, "eigenvalues on the imaginary axis", info
     if sdim != n:
         return None, f"{sdim} stable eigenvalues instead of {n}", info
@@ -133,7 +131,7 @@ def _solve_schur(Ham, settings, Habs):
     # X = diag(d2) X~ diag(d1)^{-1} with X~ of unit scale, computed with error ~ eps / rcond
     # (the conditioning of the Riccati equation itself is added by reexamine() when a
     # test fails at this level)
-    dratio = float(np.max(d[n:]) / np.min(d[:n]))
+    dratio = float(d[n:].max() / d[:n].min())
     floor = 1e3 * _EPS * dratio / rc
     xn = _norm1(X)
     asym = _norm1(X - X.T)
@@ -293,8 +291,8 @@ def feasibility(N, gamma, settings):
     Returns
     -------
     Feasibility
-        With X, Y, F = -R^{-1}(D1.^T C1 + B^T X), L = -(B1 D.1^T + Y C^T) Rt^{-1} when
-        feasible.
+        With X and Y when feasible (the gains F, L of the central controller only when it
+        is built: :func:`gains`; a gamma-iteration tests some fifteen levels for one).
     """
     A, B1, B2, C1, C2, D11 = N.A, N.B1, N.B2, N.C1, N.C2, N.D11
     n = A.shape[0]
@@ -325,16 +323,17 @@ def feasibility(N, gamma, settings):
     # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
     ev, V = np.linalg.eigh(Y)
     Rh = V * np.sqrt(np.clip(ev, 0.0, None))[None, :]
-    rho = float(np.max(np.linalg.eigvalsh(Rh.T @ X @ Rh))) if n else 0.0
+    rho = float(np.linalg.eigvalsh(Rh.T @ X @ Rh).max()) if n else 0.0
     margins["rho_XY_over_gamma2"] = rho / g2
     if not rho < g2:
         return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
-    F, L = _gains(N, g2, X, Y)
-    return Feasibility(gamma, True, "feasible", X=X, Y=Y, F=F, L=L, margins=margins)
+    return Feasibility(gamma, True, "feasible", X=X, Y=Y, margins=margins)
 
 
-def _gains(N, g2, X, Y):
-    """``F = -R^{-1}(D1.^T C1 + B^T X)``, ``L = -(B1 D.1^T + Y C^T) Rt^{-1}`` (ZDG 1996 Thm 17.1)."""
+def gains(N, feas):
+    """``(F, L)`` of a feasible test result: ``F = -R^{-1}(D1.^T C1 + B^T X)``,
+    ``L = -(B1 D.1^T + Y C^T) Rt^{-1}`` at ``feas.gamma`` (ZDG 1996 Thm 17.1)."""
+    g2, X, Y = feas.gamma * feas.gamma, feas.X, feas.Y
     B1, B2, C1, C2, D11 = N.B1, N.B2, N.C1, N.C2, N.D11
     nw, nu, nz, ny = B1.shape[1], B2.shape[1], C1.shape[0], C2.shape[0]
     D12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
