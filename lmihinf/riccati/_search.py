@@ -43,6 +43,11 @@ __all__ = ["gamma_search"]
 
 # the upward bracketing stops this many times above the plant's scale
 _GAMMA_MAX = 1e15
+# an estimate within this many tolerances of an end of the bracket is tested 0.9
+# tolerances from that end (at least 0.15 tolerances across the estimate), so that the
+# expected answer closes the bracket at once (0.5 took one more test on sgc97_ex7,
+# whose estimate was 0.503 tolerances from hi)
+_REACH = 0.75
 
 
 def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
@@ -140,8 +145,8 @@ def _place(root, lo, hi, tol):
     and leave the bracket open (measured on a random 4-state plant: 40 evaluations, the
     regula falsi landing within 1e-11 of ``hi`` again and again while ``lo`` stayed put).
     So the test goes just across the estimate, to the side of the far end: just below it
-    when it is within half a tolerance of ``hi`` (an infeasible answer closes the bracket),
-    just above it when within half a tolerance of ``lo``; otherwise a quarter tolerance
+    when it is within ``_REACH`` tolerances of ``hi`` (an infeasible answer closes the
+    bracket), just above it when that close to ``lo``; otherwise a quarter tolerance
     above it (a feasible answer then lands ``hi`` within reach of the next step). When
     ``root`` is at or below ``lo`` (the estimate is from below the boundary), 1 % of the
     bracket above ``lo``. Returns None when there is no estimate.
@@ -150,9 +155,9 @@ def _place(root, lo, hi, tol):
         return None
     if root <= lo:
         return lo + max(0.01 * (hi - lo), 0.5 * tol)
-    if hi - root <= 0.5 * tol:
+    if hi - root <= _REACH * tol:
         return max(hi - 0.9 * tol, 0.5 * (lo + hi))
-    if root - lo <= 0.5 * tol:
+    if root - lo <= _REACH * tol:
         return min(lo + 0.9 * tol, 0.5 * (lo + hi))
     return root + 0.25 * tol
 
