@@ -102,7 +102,7 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
     f_lo = None
     lo_result = None
     feasible_pts = [(hi, hi_result)]
-    widths = [hi - lo]
+    widths = []   # after each tested gamma: the initial bracket's ends were not both tested
     side = 0  # +1: lo was kept by the last step, -1: hi was kept
     w_lo = 1.0  # Illinois weight of lo's rcond(U11) in the boundary estimate
     while True:
