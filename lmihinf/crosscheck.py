@@ -10,9 +10,10 @@ things:
   SDP's objective, ``stats["gamma_opt_sdp"]``) against the Glover-Doyle gamma-iteration --
   two independent computations; agreement certifies the SDP's accuracy;
 - **polished LMI value vs. Riccati optimum** (``gap``, ``agree``): on regular plants the
-  LMI's reported ``gamma_opt`` is refined by a Riccati-boundary bisection
-  (``lmi/_polish.py``) -- the same test as the Riccati method's, coded separately --
-  so agreement certifies the two codings of one test, *not* the SDP;
+  LMI's reported ``gamma_opt`` is the Riccati method's own gamma-iteration
+  (``lmihinf.riccati.optimum``; where that method refuses the plant, the separately
+  coded bisection of ``lmi/_polish.py``), so agreement certifies nothing about the SDP --
+  at most the two codings of one test;
 - **verified norms vs. the other method's optimum** (``consistent``): neither controller
   may beat the other method's optimum; this holds without trusting either optimiser.
 """
@@ -164,8 +165,8 @@ class CrosscheckReport:
         if self.gap is not None:
             polished = (self.lmi.gamma_sdp is not None and self.lmi.gamma_opt is not None
                         and self.lmi.gamma_sdp != self.lmi.gamma_opt)
-            what = ("the LMI value is polished by a Riccati-boundary bisection: this checks two "
-                    "codings of one test, not the SDP" if polished else
+            what = ("the LMI value is polished on the Riccati boundary (the Riccati method's own "
+                    "gamma-iteration where it applies): this does not check the SDP" if polished else
                     "the LMI value is the SDP's own: an independent confirmation")
             out["polished_vs_riccati"] = (
                 f"LMI gamma_opt {self.lmi.gamma_opt:.10g} vs Riccati {self.riccati.gamma_opt:.10g}: "

@@ -145,7 +145,7 @@ def test_report_separates_raw_sdp_polish_and_verified_norms():
     c = rep.certifies()
     assert set(c) == {"sdp_vs_riccati", "polished_vs_riccati", "verified_norms"}
     if sdp != rep.lmi.gamma_opt:
-        assert "two codings of one test" in c["polished_vs_riccati"]
+        assert "does not check the SDP" in c["polished_vs_riccati"]
     d = rep.to_dict()
     assert d["sdp_gap"] == rep.sdp_gap and d["lmi"]["gamma_sdp"] == sdp
     assert "raw SDP vs Riccati" in rep.to_markdown()

@@ -216,24 +216,30 @@ def test_polish_brackets_from_either_side():
         assert r.lower < r.gamma
 
 
-def test_polish_falls_back_to_the_riccati_method_then_to_sdp_value(monkeypatch):
-    """When the polish's tests fail, the Riccati method's gamma-iteration is the polish;
-    when that fails too, gamma_opt is the best SDP value."""
+def test_polish_is_the_riccati_iteration_then_the_bisection_then_the_sdp_value(monkeypatch):
+    """On a regular plant gamma_opt is the Riccati method's gamma-iteration; when that
+    method refuses the plant, the bisection of lmi/_polish.py; when that fails too, the
+    best SDP value."""
     from lmihinf import riccati
     from lmihinf.lmi import _gamma_opt, _polish
 
-    monkeypatch.setattr(_gamma_opt, "polish_gamma",
-                        lambda b, dt, g, s: _polish.PolishResult("failed", None, "forced", 2))
     P = examples.sb10fd_example()
     res = lmihinf.hinfsyn(P, method="lmi")
     assert res.stats["polish"] == "converged"
-    assert any(s.get("source") == "riccati_method" for s in res.stats["solves"])
+    assert [s.get("source") for s in res.stats["solves"] if s["phase"] == "polish"] == ["riccati_method"]
     np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-12)
 
     def refuse(*a, **k):
         raise lmihinf.AssumptionError("forced")
 
-    monkeypatch.setattr(riccati, "synthesize", refuse)
+    monkeypatch.setattr(riccati, "optimum", refuse)
+    res = lmihinf.hinfsyn(P, method="lmi")
+    assert res.stats["polish"] == "converged"
+    assert any(s["phase"] == "polish" and s.get("tests") for s in res.stats["solves"])
+    np.testing.assert_allclose(res.gamma_opt, riccati_gamma(P), rtol=1e-6)
+
+    monkeypatch.setattr(_gamma_opt, "polish_gamma",
+                        lambda b, dt, g, s: _polish.PolishResult("failed", None, "forced", 2))
     res = lmihinf.hinfsyn(P, method="lmi")
     assert res.stats["polish"] == "failed"
     assert res.gamma_opt == min(res.stats["gamma_opt_sdp"], res.gamma)

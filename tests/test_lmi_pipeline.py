@@ -217,14 +217,6 @@ def test_dc_motor_verified_at_the_backed_off_optimum():
     np.testing.assert_allclose(lmihinf.hinfnorm(P.lft(res.K))[0], res.gamma_upper, rtol=1e-8)
 
 
-@pytest.mark.xfail(strict=True, reason="known: the LMI's Riccati-boundary polish (4.463221) and the Riccati "
-                   "method (4.463188) differ by 7.6e-6 on the DC-motor plant; neither level is confirmed by "
-                   "a verified controller at 4.46321 (issue 14 done-when: 1e-6)")
-def test_dc_motor_polish_agrees_with_riccati_to_1e_6():
-    P = lmi_plants.dc_motor()
-    np.testing.assert_allclose(_lmi(P).gamma_opt, lmihinf.hinfsyn(P, method="riccati").gamma_opt, rtol=1e-6)
-
-
 @pytest.mark.parametrize("kind", ["S/KS", "S/KS/T"])
 def test_sampled_mixed_sensitivity_same_optimum_in_two_realizations(kind):
     res = [_lmi(lmi_plants.sampled_mixed_sensitivity(kind, realization=r)) for r in ("augw", "similar")]

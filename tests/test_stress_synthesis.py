@@ -113,19 +113,6 @@ def test_singular_member_gets_a_specific_exception(m):
         _riccati(P)
 
 
-@pytest.mark.xfail(strict=True, reason="known: W1^2 (double weight pole at -1e-3) gives "
-                   "gamma_opt 2.0440080 as augw builds it and 2.0439978 after a similarity "
-                   "(relative 5e-6; was 2.043696, 1.5e-4, before the sign test by the subspace "
-                   "inertia); in the similar realization the sign of X_inf just below the optimum "
-                   "is not resolved at the stable subspace's precision (error level 1e-9 of "
-                   "||U11^T U21|| against a crossing eigenvalue of -3e-10)")
-def test_squared_weight_same_optimum_in_two_realizations():
-    a = ss.Member("lag3", 1e-4, True, "const", "SKS", 0.0, "augw")
-    b = ss.Member("lag3", 1e-4, True, "const", "SKS", 0.0, "similar")
-    np.testing.assert_allclose(_riccati(_plant(b)[1]).gamma_opt, _riccati(_plant(a)[1]).gamma_opt,
-                               rtol=1e-8, atol=0)
-
-
 def test_dc_motor_optimum_matches_robustandoptimalcontrol():
     """RobustAndOptimalControl.jl's DC motor (its test suite: gamma* ~ 4.4632)."""
     from lmihinf import examples

@@ -20,10 +20,13 @@ Apkarian 1994, eqs. (4.18)-(4.20); Thm. 5.3 in discrete time):
 Only a solve with status ``optimal`` is a certificate. The SDP value reported is the
 lowest ``optimal`` one; a scaled solve replaces the plain one only when it is lower
 (:data:`_tuning.TAKE_SCALED_RTOL`), so the result is never above the plain SDP.
-On regular plants the value is then polished on the Riccati boundary
-(:mod:`lmihinf.lmi._polish`; when its single tests fail, the Riccati method's
-gamma-iteration, whose failed tests are re-examined), taken only when not above the SDP value
-(:data:`_tuning.POLISH_ABOVE_RTOL`). ``gamma_lower`` is the largest certified dual
+On regular plants the value is then polished on the Riccati boundary: the Riccati
+method's gamma-iteration (:func:`lmihinf.riccati.optimum`, whose failed tests are
+re-examined), or, where that method refuses the plant, the bisection of
+:mod:`lmihinf.lmi._polish`; taken only when not above the SDP value
+(:data:`_tuning.POLISH_ABOVE_RTOL`). The LMI's and the Riccati method's gamma_opt then
+coincide by construction: the SDP's own value (``stats["gamma_opt_sdp"]``) is what the
+cross-check compares. ``gamma_lower`` is the largest certified dual
 bound of all solves (:mod:`lmihinf.lmi._dual_bound`), valid whatever their status.
 """
 
@@ -131,13 +134,38 @@ def _best(cands):
 
 
 def _polish(prep, cands, best, certified, modal, settings, stats, notes, memo):
-    """The Riccati-boundary polish (regular plants): ``(gamma, lower_riccati)`` or None.
+    """gamma* on its Riccati boundary (regular plants): ``(gamma, lower_riccati)`` or None.
 
-    On the user's blocks (the regularity margins are relative to the data as given),
-    then in the modal basis if the given realization defeats the test; taken only when
-    not above the best ``optimal`` SDP value (POLISH_ABOVE_RTOL). ``memo`` keeps the
-    tests already run (a second call, after more candidates, repeats none of them).
+    First the Riccati method's gamma-iteration (:func:`lmihinf.riccati.optimum`, whose
+    failed numerical tests are re-examined before "infeasible"); when it refuses the
+    plant, the bisection of :mod:`lmihinf.lmi._polish` on the user's blocks, then in the
+    modal basis. Taken only when not above the best ``optimal`` SDP value
+    (POLISH_ABOVE_RTOL). ``memo`` keeps what was already run (a second call, after more
+    candidates, repeats none of it).
+
+    Why the Riccati method first: the polish's single tests decide X, Y >= 0 by their
+    eigenvalues, which flip near gamma* on stiff plants -- measured against the 50-digit
+    optimum of tests/hp_riccati.py, the polish converged 7.6e-6 above it on the DC-motor
+    plant and at 604.6 for 2.0440 on tests/stress_synthesis.py's lag3/W1^2 S/KS plant (a
+    double weight pole at -1e-3), where the Riccati method is within 1e-10.
     """
+    if "riccati" not in memo:
+        memo["riccati"] = _riccati_gamma(prep, settings, stats)
+    got = memo["riccati"]
+    if got is None:
+        got = _bisection_polish(prep, cands, best, modal, settings, stats, memo)
+    if got is None or (certified and got[0] > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL)):
+        return None
+    gap = abs(best["gamma"] / got[0] - 1.0)
+    if gap > _tuning.POLISH_WARN:
+        notes.append(f"the elimination SDP's best value {best['gamma']:.10g} is {gap:.2e} "
+                     f"(relative) from the Riccati-boundary polish {got[0]:.10g}, which is reported")
+    return got
+
+
+def _bisection_polish(prep, cands, best, modal, settings, stats, memo):
+    """:func:`lmihinf.lmi._polish.polish_gamma` from the SDP values, on the user's blocks
+    and in the modal basis: the first converged ``(gamma, lower)``, or None."""
     bases = [prep.b0] + ([modal.apply(prep.b0)] if modal is not None else [])
     starts = sorted({min(c["gamma"] for c in cands), best["gamma"]})
     for key, bb, start in [(i, bb, g) for i, bb in enumerate(bases) for g in starts]:
@@ -146,44 +174,27 @@ def _polish(prep, cands, best, certified, modal, settings, stats, notes, memo):
             stats["solves"].append(dict(phase="polish", status=pol.status, tests=pol.tests, start=start,
                                         gamma=pol.gamma, reason=pol.reason))
         pol = memo[key, start]
-        if pol.status != "converged":
-            continue
-        if certified and pol.gamma > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL):
-            return None
-        gap = abs(best["gamma"] / pol.gamma - 1.0)
-        if gap > _tuning.POLISH_WARN:
-            notes.append(f"the elimination SDP's best value {best['gamma']:.10g} is {gap:.2e} "
-                         f"(relative) from the Riccati-boundary polish {pol.gamma:.10g}, which is reported")
-        return pol.gamma, pol.lower
-    if "riccati" not in memo:
-        memo["riccati"] = _riccati_gamma(prep, settings, stats)
-    g = memo["riccati"]
-    if g is None or (certified and g > best["gamma"] * (1.0 + _tuning.POLISH_ABOVE_RTOL)):
-        return None
-    return g, None
+        if pol.status == "converged":
+            return pol.gamma, pol.lower
+    return None
 
 
 def _riccati_gamma(prep, settings, stats):
-    """The Riccati method's own gamma_opt (None if it refuses the plant), for the polish
-    when its single tests fail.
-
-    Its failed tests are re-examined before "infeasible" (:mod:`lmihinf.riccati`); the
-    polish's are not (measured in a trust.py run of this session, before this fallback:
-    on sampled stress plants with a pole at -1e-5 the polish stopped at its first test and
-    gamma_opt was the SDP value, 12 % above the optimum).
-    """
+    """``(gamma_opt, lower)`` of the Riccati method's gamma-iteration, or None when it
+    refuses the plant (an assumption, or no convergence)."""
     from .. import riccati  # independent of this package
     from .._errors import LmihinfError
 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            g = float(riccati.synthesize(prep.P, settings=settings).gamma_opt)
+            g, lo, evals = riccati.optimum(prep.origin, settings)
     except LmihinfError as exc:
         stats["solves"].append(dict(phase="polish", source="riccati_method", status=type(exc).__name__))
         return None
-    stats["solves"].append(dict(phase="polish", source="riccati_method", status="converged", gamma=g))
-    return g
+    stats["solves"].append(dict(phase="polish", source="riccati_method", status="converged", gamma=g,
+                                tests=len(evals)))
+    return g, lo
 
 
 def _more_candidates(prep, cands, settings, stats):

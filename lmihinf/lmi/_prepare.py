@@ -40,6 +40,10 @@ class Prepared:
     unit : float
         The gain level of the data, ``||D11|| + ||B1|| ||C1|| / ||A||`` (norms of the
         user's blocks): gamma_opt below ``_tuning.ZERO_GAMMA`` times it counts as zero.
+    origin : GeneralizedPlant
+        The plant whose optimum this one's equals, for the Riccati polish: P itself, or
+        the discrete plant whose bilinear image P is (the Riccati method picks its own
+        map, and its assumption report is the discrete plant's).
     """
 
     P: object
@@ -49,10 +53,12 @@ class Prepared:
     bs: dict
     regular: bool
     unit: float
+    origin: object = None
 
 
-def prepare(P, settings):
-    """Stage 1: stabilizability/detectability, D22 removed, initial scaling."""
+def prepare(P, settings, origin=None):
+    """Stage 1: stabilizability/detectability, D22 removed, initial scaling (``origin``:
+    see :class:`Prepared`, default P)."""
     require_stabilizable_detectable(P, settings)
     b0 = P.blocks
     b0["D22"] = np.zeros_like(b0["D22"])
@@ -61,4 +67,5 @@ def prepare(P, settings):
     bc = nrm("B1") * nrm("C1")
     unit = nrm("D11") + bc / max(nrm("A"), 1e-12 * (1.0 + bc))
     return Prepared(P=P, dt=P.dt, b0=b0, scaling=sc, bs=sc.apply(b0),
-                    regular=bool(polishable(b0, P.dt, settings)), unit=unit)
+                    regular=bool(polishable(b0, P.dt, settings)), unit=unit,
+                    origin=P if origin is None else origin)

@@ -8,6 +8,8 @@ prepare (:mod:`._prepare`) -> gamma-optimal SDP (:mod:`._gamma_opt`) -> controll
 
 from __future__ import annotations
 
+import functools
+
 import warnings
 
 from .. import _stats
@@ -119,7 +121,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     notes = []
     if P.dt > 0:
         try:
-            res = via_bilinear_image(P, gamma, settings, _pipeline)
+            res = via_bilinear_image(P, gamma, settings, functools.partial(_pipeline, origin=P))
             if res is not None:
                 return res
             notes.append("no bilinear image (poles at z = 1 and z = -1): the discrete LMIs were solved")
@@ -129,12 +131,13 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     return _pipeline(P, gamma, settings, notes)
 
 
-def _pipeline(P, gamma, settings, notes=None):
-    """The stages for one plant, continuous or discrete (the LMIs of its own time domain)."""
+def _pipeline(P, gamma, settings, notes=None, origin=None):
+    """The stages for one plant, continuous or discrete (the LMIs of its own time domain);
+    ``origin`` the discrete plant when P is its bilinear image."""
     notes = list(notes or ())
     stats = _stats.new_stats("lmi")
     with _stats.phase(stats, "prepare"):
-        prep = prepare(P, settings)
+        prep = prepare(P, settings, origin)
     with _stats.phase(stats, "gamma_opt"):
         gopt = gamma_optimal(prep, settings, stats)
     if gopt is None:

@@ -25,7 +25,7 @@ from ._normalize import normalize
 from ._ric import feasibility
 from ._search import gamma_search
 
-__all__ = ["synthesize"]
+__all__ = ["synthesize", "optimum"]
 
 # the backoff is multiplied by these factors when a controller fails verification
 _RECOVERY_FACTORS = (1.0, 10.0, 100.0)
@@ -115,14 +115,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         settings = DEFAULT_SETTINGS
     t_start = time.perf_counter()
     times = {}
-    t = time.perf_counter()
-    require_regular(P, settings)
-    times["assumptions"] = time.perf_counter() - t
-    t = time.perf_counter()
-    Pc, bilinear = _continuous_image(P, settings)
-    N = normalize(Pc, settings)
-    scale = max(Pc.scale(), np.finfo(float).tiny)
-    times["normalize"] = time.perf_counter() - t
+    N, bilinear, scale = _prepared(P, settings, times)
 
     t = time.perf_counter()
     given = None
@@ -186,6 +179,34 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     raise VerificationError(
         "Riccati central controller failed verification at every backoff tried: " + "; ".join(notes),
         verification=last_ver)
+
+
+def _prepared(P, settings, times):
+    """The assumptions checked, the continuous image, the normalized plant:
+    ``(N, bilinear, scale)``; the phases' seconds into ``times``."""
+    t = time.perf_counter()
+    require_regular(P, settings)
+    times["assumptions"] = time.perf_counter() - t
+    t = time.perf_counter()
+    Pc, bilinear = _continuous_image(P, settings)
+    N = normalize(Pc, settings)
+    times["normalize"] = time.perf_counter() - t
+    return N, bilinear, max(Pc.scale(), np.finfo(float).tiny)
+
+
+def optimum(P, settings=DEFAULT_SETTINGS):
+    """The Riccati gamma-iteration alone: ``(gamma_opt, gamma_lo, evaluations)``.
+
+    The optimum :func:`synthesize` starts from (the same assumption checks, bilinear
+    image, normalization and safeguarded search, whose failed numerical tests are
+    re-examined before "infeasible"), without building or verifying a controller; for
+    the LMI method's polish of its SDP value on regular plants. ``gamma_lo`` is the
+    bracket's lower end (not a proof). Raises as :func:`synthesize` does on the
+    assumptions.
+    """
+    N, _, scale = _prepared(P, settings, {})
+    lo, best, evals = gamma_search(N, settings, scale=scale)
+    return float(best.gamma), float(lo), evals
 
 
 def _consistent_optimum(gamma_opt, achieved, lo, evals, notes):
