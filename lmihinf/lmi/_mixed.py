@@ -64,12 +64,14 @@ from typing import Any
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg as sla
 
 from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverError, VerificationError
 from .._result import HinfResult, Verification, verify_controller
 from .._settings import DEFAULT_SETTINGS, Settings
 from ..regions import as_region
 from ._linalg import min_eig, null_basis
+from ._channel import channel_blocks
 from ._reconstruct import loop_shift, reconstruct
 from ._region_lmi import closed_loop_terms, region_lmis
 from ._scaling import certificate_scaling, initial_scaling
@@ -252,41 +254,54 @@ def _variables(n, Dh, weights):
     return v
 
 
-def _lmis(bs, dt, spec, region_blocks, v, bmat=cp.bmat):
-    """(constraints as (expression, sense) pairs, equality constraints); sense -1: ``< 0``, +1: ``> 0``."""
+def _lmis(bs, dt, channels, region_blocks, v, bmat=cp.bmat):
+    """(constraints as (expression, sense, layout) triples, equality constraints).
+
+    sense -1: ``< 0``, +1: ``> 0``; layout: the diagonal blocks, ``"x"`` for one of the
+    size ``2 n`` of ``[[Y, I], [I, X]]`` (the congruence of the relative margin acts on
+    those, see :func:`_sdp`), an int for the size of another.
+
+    ``channels``: the reduced blocks (:func:`lmihinf.lmi._channel.channel_blocks`) of the
+    ``"hinf"`` and ``"h2"`` channels, None for a channel not requested."""
     X, Y, Ah, Bh, Ch, Dh = v["X"], v["Y"], v["Ah"], v["Bh"], v["Ch"], v["Dh"]
     n = bs["A"].shape[0]
     z = np.zeros
-    XY, AA, _, _, _ = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, None, None, bmat)
-    out, eqs = [(XY, +1)], []
-    if spec["hinf"] is not None:  # bounded-real lemma, blocks -I (w) and -g I (z), g = gamma^2
-        zi, wi = spec["hinf"]
-        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, wi, zi, bmat)
-        nw, nz = wi.size, zi.size
+    XY, AA, _, _, _ = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, None, bmat)
+    out, eqs = [(XY, +1, ("x",))], []
+    if channels["hinf"] is not None:  # bounded-real lemma, blocks -I (w) and -g I (z), g = gamma^2
+        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, channels["hinf"], bmat)
+        nz, nw = DD.shape
         if dt > 0:
             out.append((bmat([[XY, AA, BB, z((2 * n, nz))], [AA.T, XY, z((2 * n, nw)), CC.T],
                               [BB.T, z((nw, 2 * n)), np.eye(nw), DD.T],
-                              [z((nz, 2 * n)), CC, DD, v["g"] * np.eye(nz)]]), +1))
+                              [z((nz, 2 * n)), CC, DD, v["g"] * np.eye(nz)]]), +1, ("x", "x", nw, nz)))
         else:
             out.append((bmat([[AA + AA.T, BB, CC.T], [BB.T, -np.eye(nw), DD.T],
-                              [CC, DD, -v["g"] * np.eye(nz)]]), -1))
-    if spec["h2"] is not None:  # H2 with the auxiliary Q, nu^2 < trace(Q)
-        zi, wi = spec["h2"]
-        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, wi, zi, bmat)
-        nw, nz = wi.size, zi.size
+                              [CC, DD, -v["g"] * np.eye(nz)]]), -1, ("x", nw, nz)))
+    if channels["h2"] is not None:  # H2 with the auxiliary Q, nu^2 < trace(Q)
+        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, channels["h2"], bmat)
+        nz, nw = DD.shape
         Q = v["q"]
         if dt > 0:
-            out.append((bmat([[XY, AA, BB], [AA.T, XY, z((2 * n, nw))], [BB.T, z((nw, 2 * n)), np.eye(nw)]]), +1))
-            out.append((bmat([[Q, CC, DD], [CC.T, XY, z((2 * n, nw))], [DD.T, z((nw, 2 * n)), np.eye(nw)]]), +1))
+            out.append((bmat([[XY, AA, BB], [AA.T, XY, z((2 * n, nw))], [BB.T, z((nw, 2 * n)), np.eye(nw)]]), +1,
+                        ("x", "x", nw)))
+            out.append((bmat([[Q, CC, DD], [CC.T, XY, z((2 * n, nw))], [DD.T, z((nw, 2 * n)), np.eye(nw)]]), +1,
+                        (nz, "x", nw)))
         else:
-            out.append((bmat([[AA + AA.T, BB], [BB.T, -np.eye(nw)]]), -1))
-            out.append((bmat([[XY, CC.T], [CC, Q]]), +1))
+            out.append((bmat([[AA + AA.T, BB], [BB.T, -np.eye(nw)]]), -1, ("x", nw)))
+            out.append((bmat([[XY, CC.T], [CC, Q]]), +1, ("x", nz)))
             # DD = 0 holds by the parametrization of D_K (see _feedthrough)
-    if spec["hinf"] is None and spec["h2"] is None:  # stability (Lyapunov) when no norm implies it
-        out.append((bmat([[XY, AA], [AA.T, XY]]), +1) if dt > 0 else (AA + AA.T, -1))
+    if channels["hinf"] is None and channels["h2"] is None:  # stability (Lyapunov) when no norm implies it
+        out.append((bmat([[XY, AA], [AA.T, XY]]), +1, ("x", "x")) if dt > 0 else (AA + AA.T, -1, ("x",)))
     if region_blocks:
-        out += [(E, -1) for E in region_lmis(region_blocks, XY, AA)]
+        out += [(E, -1, ("x",) * L.shape[0]) for E, (L, _) in zip(region_lmis(region_blocks, XY, AA), region_blocks)]
     return out, eqs
+
+
+def _congruence(E, layout, Tc):
+    """``T E T^T`` with ``T`` block diagonal: ``Tc`` on the ``"x"`` blocks of ``layout``, I elsewhere."""
+    T = sla.block_diag(*[Tc if b == "x" else np.eye(b) for b in layout])
+    return T @ E @ T.T
 
 
 def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None, rho=None, chordal=False):
@@ -298,12 +313,21 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None,
     weights = weights or (np.eye(n), np.eye(n))
     Dh, dk_free = _feedthrough(bs, spec, dt, settings.rank_rtol)
     v = _variables(n, Dh, weights)
-    if spec["h2"] is not None:
-        v["q"] = cp.Variable((spec["h2"][0].size, spec["h2"][0].size), symmetric=True)
-    lmis, eqs = _lmis(bs, dt, spec, region_blocks, v)
+    channels = {k: None if spec[k] is None else channel_blocks(bs, *spec[k], settings.rank_rtol)
+                for k in ("hinf", "h2")}
+    if channels["h2"] is not None:
+        nq = channels["h2"]["C1"].shape[0]
+        v["q"] = cp.Variable((nq, nq), symmetric=True)
+    lmis, eqs = _lmis(bs, dt, channels, region_blocks, v)
     t = cp.Variable() if level is not None else 0.0
     sym = lambda E: 0.5 * (E + E.T)  # noqa: E731
-    cons = [sym(E) >> t * np.eye(E.shape[0]) if s > 0 else sym(E) << -t * np.eye(E.shape[0]) for E, s in lmis]
+    if level is not None:
+        # the margin relative to the normalization: the congruence diag(Lr^-1, Ls^-1) on
+        # each [[Y, I], [I, X]]-sized block (as the engine's change of variables, see
+        # lmi/_change_of_variables.py)
+        Tc = sla.block_diag(*[np.linalg.solve(L, np.eye(n)) for L in weights])
+        lmis = [(_congruence(E, layout, Tc), s, layout) for E, s, layout in lmis]
+    cons = [sym(E) >> t * np.eye(E.shape[0]) if s > 0 else sym(E) << -t * np.eye(E.shape[0]) for E, s, _ in lmis]
     cons += [E == 0 for E in eqs]
     # in the scaled units gamma_s = gf gamma, nu_s = gf nu / sqrt(alpha): the user's
     # alpha gamma^2 + beta nu^2 is (alpha g + beta alpha_s trace Q) / gf^2
@@ -453,12 +477,13 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
         return _hinf_by_engine(P, spec, settings, t_start)
     if spec["h2"] is not None and P.dt == 0:
         _h2_feedthrough(P, *spec["h2"], settings.rank_rtol)
-    sc = initial_scaling(P.blocks, P.dt)
-    bs = sc.apply(P.blocks)
     reg = spec["region"]
-    blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
     stats = dict(method="lmi_mixed", solves=[])
-    vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc)           # the optimum (an infimum)
+    start = _engine_start(P, spec, settings, stats) if spec["hinf"] is not None and spec["h2"] is None else None
+    sc, weights = start if start is not None else (initial_scaling(P.blocks, P.dt), None)
+    bs = sc.apply(P.blocks)
+    blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
+    vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, weights=weights)   # the optimum (an infimum)
     stats["solves"].append(dict(phase="optimum", status=info.status, iterations=info.iterations,
                                 build=info.build_time, solve=info.solve_time))
     if vals is None or info.infeasible:
@@ -473,9 +498,12 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
                           "the constraints may be infeasible)", status=info.status)
     # Re-scaled passes (the engine's certificate_scaling: diagonal state scaling from the
     # certificates' diagonals, exogenous scaling bringing the level near 1; the mixed
-    # problem is invariant under both). The optimum is degenerate
-    # (I - X Y singular) and the solver gets closer in unit-size variables.
-    for _ in range(settings.lmi_rescale_passes):
+    # problem is invariant under both). The optimum is degenerate (I - X Y singular) and
+    # the solver gets closer in unit-size variables. From the initial scaling they are
+    # always run (on the paper plant of benchmarks/mixed.py its first solve ended
+    # 'optimal' at a level far above the optimum); from the engine's certificates only
+    # when the solve did not end 'optimal' (Settings.lmi_rescale_passes).
+    for _ in range(settings.lmi_rescale_passes if start is None or not info.ok else 0):
         g_s = max(vals["g"], vals["trQ"] * sc.alpha, 1e-300)
         sc2 = sc.then(certificate_scaling(vals["Y"], vals["X"], np.sqrt(g_s), P.nu, P.ny))
         bs2 = sc2.apply(P.blocks)
@@ -488,6 +516,30 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     notes = [] if info.ok else [f"the optimum is an estimate: the SDP ended {info.status!r}"]
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
     return _design(P, spec, sc, bs, blocks, vals, settings, stats, notes, t_start)
+
+
+def _engine_start(P, spec, settings, stats):
+    """``(scaling, weights)`` for the optimum SDP from the H-infinity engine's certificates.
+
+    The engine's gamma-optimal stage (:func:`lmihinf.lmi._gamma_opt.gamma_optimal`, its
+    solves recorded in ``stats``) on the H-infinity channel gives certificates ``R, S``
+    of the unconstrained problem at its optimum; :func:`certificate_scaling` of them
+    balances the states and brings the level near 1, and their Cholesky factors
+    normalize the unknowns (``Y`` is like ``g R``, ``X`` like ``S / g`` in the ``-I, -g I``
+    form, ``g = gamma^2``). None when the stage has no iterate (the optimum SDP then
+    starts from the initial scaling).
+    """
+    from ._gamma_opt import gamma_optimal
+    from ._prepare import prepare
+
+    gopt = gamma_optimal(prepare(_subplant(P, *spec["hinf"]), settings), settings, stats)
+    if gopt is None:
+        return None
+    gamma = gopt.gamma_opt * gopt.scaling.gamma_factor
+    more = certificate_scaling(gopt.Rw, gopt.Sw, gamma, P.nu, P.ny)
+    gamma *= more.gamma_factor
+    R, S = more.certificate_to(gopt.Rw, "R"), more.certificate_to(gopt.Sw, "S")
+    return gopt.scaling.then(more), _weights(S / gamma, R * gamma)
 
 
 def _hinf_by_engine(P, spec, settings, t_start):
@@ -548,7 +600,8 @@ def _design(P, spec, sc, bs, blocks, opt, settings, stats, notes, t_start):
         stats["solves"].append(dict(phase="margin", status=info.status, iterations=info.iterations,
                                     build=info.build_time, solve=info.solve_time, level=level))
         if vals is None or info.status not in ("optimal", "optimal_inaccurate") or not vals["t"] > 0:
-            notes.append(f"margin SDP at backoff {f * settings.lmi_backoff:.3g}: {info.status}")
+            notes.append(f"margin SDP at backoff {f * settings.lmi_backoff:.3g}: {info.status}"
+                         + (f", margin t = {vals['t']:.2e}" if vals is not None else ""))
             last = SolverError(f"the mixed-synthesis margin SDP ended {info.status!r}", status=info.status)
             continue
         K, cond = _controller(P, bs, sc, vals, settings)
@@ -573,8 +626,9 @@ def _result(P, K, CL, ver, objectives, sc, vals, stats, notes, t_start):
     # the frequency scaling cancels)
     c = sc.cw ** 2
     certificate = dict(X=c * Ti.T @ vals["X"] @ Ti, Y=T @ vals["Y"] @ T.T / c)
-    stats.update(build=sum(s["build"] for s in stats["solves"]), solve=sum(s["solve"] for s in stats["solves"]),
-                 iterations=sum(s["iterations"] for s in stats["solves"]), status="optimal",
+    stats.update(build=sum(s.get("build") or 0.0 for s in stats["solves"]),
+                 solve=sum(s.get("solve") or 0.0 for s in stats["solves"]),
+                 iterations=sum(s.get("iterations") or 0 for s in stats["solves"]), status="optimal",
                  total=time.perf_counter() - t_start, notes=list(notes))
     if notes:
         warnings.warn("mixed synthesis recovered: " + "; ".join(notes), NumericalWarning, stacklevel=3)

@@ -32,21 +32,21 @@ import numpy as np
 __all__ = ["closed_loop_terms", "region_lmis"]
 
 
-def closed_loop_terms(b, X, Y, Ah, Bh, Ch, Dh, wi, zi, bmat):
-    """``(XY, AA, BB, CC, DD)`` of SGC97 eq. (30) for the channel ``w[wi] -> z[zi]``.
+def closed_loop_terms(b, X, Y, Ah, Bh, Ch, Dh, channel, bmat):
+    """``(XY, AA, BB, CC, DD)`` of SGC97 eq. (30) for one performance channel.
 
-    ``b`` are the (scaled) plant blocks; ``wi``, ``zi`` index arrays (``None`` for the
-    affine pair ``(XY, AA)`` only, then BB, CC, DD are None).
+    ``b`` are the (scaled) plant blocks; ``channel`` the channel's ``B1, C1, D11, D12,
+    D21`` (:func:`lmihinf.lmi._channel.channel_blocks`), or None for the affine pair
+    ``(XY, AA)`` only (then BB, CC, DD are None).
     """
     A, B2, C2 = b["A"], b["B2"], b["C2"]
     n = A.shape[0]
     eye = np.eye(n)
     XY = bmat([[Y, eye], [eye, X]])
     AA = bmat([[A @ Y + B2 @ Ch, A + B2 @ Dh @ C2], [Ah, X @ A + Bh @ C2]])
-    if wi is None:
+    if channel is None:
         return XY, AA, None, None, None
-    B1, C1 = b["B1"][:, wi], b["C1"][zi]
-    D11, D12, D21 = b["D11"][np.ix_(zi, wi)], b["D12"][zi], b["D21"][:, wi]
+    B1, C1, D11, D12, D21 = (channel[k] for k in ("B1", "C1", "D11", "D12", "D21"))
     BB = bmat([[B1 + B2 @ Dh @ D21], [X @ B1 + Bh @ D21]])
     CC = bmat([[C1 @ Y + D12 @ Ch, C1 + D12 @ Dh @ C2]])
     DD = D11 + D12 @ Dh @ D21

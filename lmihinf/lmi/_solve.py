@@ -138,7 +138,7 @@ def _solve_once(problem, settings, build_time, size, options):
         # cvxpy warns "Solution may be inaccurate" -- the status says it, and we act on it.
         warnings.simplefilter("ignore", UserWarning)
         try:
-            problem.solve(solver=cp.CLARABEL, canon_backend="SCIPY", **options)
+            problem.solve(solver=cp.CLARABEL, canon_backend="CPP", **options)
             status = problem.status
         except cp.error.SolverError:
             # Clarabel's NumericalError / InsufficientProgress without a usable iterate
