@@ -6,7 +6,7 @@ One run, side by side, on the paper's plant (2-mode design model, DEFAULT_WEIGHT
 ``lmihinf.hinfsyn(P, method="lmi")`` (the plain H-infinity LMI), ``mixed_syn`` with the
 H-infinity objective only, and ``mixed_syn`` with the H-infinity objective and the
 region ``Sector(0.1) & Disk(0, R)`` (R = 2e3 rad/s). Target (issue 15): the mixed
-design costs at most 3x the plain one. Wall-clock seconds; run with
+design costs at most 3x the plain one. Wall-clock seconds, after one untimed warm-up call; run with
 ``OPENBLAS_NUM_THREADS=1`` on a shared machine (the numbers are noisy, the ratio less so).
 """
 
@@ -33,6 +33,9 @@ def main(argv=None):
 
     warnings.simplefilter("ignore", lmihinf.NumericalWarning)
     P = paper_plant(_robot(2), weights=DEFAULT_WEIGHTS)
+    # one untimed call first: the first call of a process also pays the lazy imports and
+    # cvxpy's first compilation, which would inflate the baseline
+    lmihinf.hinfsyn(P, method="lmi")
     rows = {}
     for name, fn in [
         ("hinfsyn_lmi", lambda: lmihinf.hinfsyn(P, method="lmi")),

@@ -38,12 +38,23 @@ Sec. IV): the closed-loop matrices after the change of variables of SGC97 eq. (2
 ``minimize alpha g + beta trace(Q)`` (the ``objective=(alpha, beta)``) subject to the
 bounds is one SDP; its value is an infimum (at the optimum ``I - X Y`` is singular), so
 the controller is taken, as in :func:`lmihinf.hinfsyn`, from the most interior point of
-the LMIs with the objective at ``(1 + lmi_backoff)`` times the optimum, and verified
-independently (:func:`lmihinf.hinfnorm`, :func:`lmihinf.h2norm`, the closed-loop
-eigenvalues against the region's ``f_D``).
+the LMIs with the objective at ``(1 + lmi_backoff)`` times the optimum (the margin
+relative to the optimum's ``X, Y``), and verified independently
+(:func:`lmihinf.hinfnorm`, :func:`lmihinf.h2norm`, the closed-loop eigenvalues against
+the region's ``f_D``).
+
+Cost. Each channel enters the LMIs reduced to the directions that reach the loop
+(:mod:`lmihinf.lmi._channel`: an orthogonal congruence, exact), which shrinks the
+bounded-real block of the wide weighted plants, and with it Clarabel's KKT
+factorization. With an H-infinity channel and no H2 channel the optimum SDP starts
+from the coordinates and normalization of the H-infinity engine's gamma-optimal
+certificates (:func:`_engine_start`) and is re-scaled only when it did not end
+``optimal``; otherwise from the initial scaling, with ``Settings.lmi_rescale_passes``
+re-scaled passes.
 
 Engine pieces used (stable building blocks of :mod:`lmihinf.lmi`): ``initial_scaling``
-(``_scaling``), ``solve`` (``_solve``), ``reconstruct`` and ``loop_shift``
+and ``certificate_scaling`` (``_scaling``), ``prepare`` and ``gamma_optimal`` (the
+engine's first two stages), ``solve`` (``_solve``), ``reconstruct`` and ``loop_shift``
 (``_reconstruct``), ``verify_controller`` (:mod:`lmihinf._result`).
 
 References
@@ -572,7 +583,7 @@ def _hinf_by_engine(P, spec, settings, t_start):
 
 
 def _weights(X, Y):
-    """Cholesky factors of the optimum's (X, Y), floored: they normalize the margin SDP."""
+    """Square-root factors ``(Lr, Ls)`` of ``(Y, X)``, eigenvalues floored: they normalize the SDPs' unknowns."""
     out = []
     for M in (Y, X):
         w, V = np.linalg.eigh(0.5 * (M + M.T))

@@ -138,6 +138,9 @@ def _solve_once(problem, settings, build_time, size, options):
         # cvxpy warns "Solution may be inaccurate" -- the status says it, and we act on it.
         warnings.simplefilter("ignore", UserWarning)
         try:
+            # cvxpy's C++ canonicalization: the same problem data as its SCIPY backend
+            # (compared entry by entry on the elimination and the mixed SDPs of the paper
+            # plant), compiled about 5x faster (benchmarks/results/mixed.json, "build")
             problem.solve(solver=cp.CLARABEL, canon_backend="CPP", **options)
             status = problem.status
         except cp.error.SolverError:
