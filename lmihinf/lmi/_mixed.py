@@ -81,8 +81,8 @@ from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverE
 from .._result import HinfResult, Verification, verify_controller
 from .._settings import DEFAULT_SETTINGS, Settings
 from ..regions import as_region
-from ._linalg import min_eig, null_basis
 from ._channel import channel_blocks
+from ._linalg import min_eig, null_basis
 from ._reconstruct import loop_shift, reconstruct
 from ._region_lmi import closed_loop_terms, region_lmis
 from ._scaling import certificate_scaling, initial_scaling
