@@ -484,7 +484,8 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     P = as_plant(P, nmeas, ncon)
     settings = DEFAULT_SETTINGS if settings is None else settings
     spec = _check(P, hinf, h2, objective, hinf_max, h2_max, region, dk_max, settings)
-    if spec["h2"] is None and spec["region"] is None and spec["dk_max"] is None:
+    if spec["h2"] is None and spec["dk_max"] is None and (spec["region"] is None
+                                                          or _is_stability_region(spec["region"], P.dt)):
         return _hinf_by_engine(P, spec, settings, t_start)
     if spec["h2"] is not None and P.dt == 0:
         _h2_feedthrough(P, *spec["h2"], settings.rank_rtol)
@@ -553,8 +554,20 @@ def _engine_start(P, spec, settings, stats):
     return gopt.scaling.then(more), _weights(S / gamma, R * gamma)
 
 
+def _is_stability_region(region, dt):
+    """Whether ``region`` is the stability region itself (``HalfPlane(0)`` in continuous,
+    the unit disk in discrete time): the H-infinity objective already implies it."""
+    if len(region.blocks) != 1:
+        return False
+    L, M = (np.asarray(X, float) for X in region.blocks[0])
+    if dt > 0:
+        return L.shape == (2, 2) and np.array_equal(L, -np.eye(2)) and np.array_equal(M, [[0.0, 1.0], [0.0, 0.0]])
+    return L.shape == (1, 1) and L[0, 0] == 0.0 and M[0, 0] > 0
+
+
 def _hinf_by_engine(P, spec, settings, t_start):
-    """The H-infinity objective alone: :func:`lmihinf.lmi.synthesize` on the channel.
+    """The H-infinity objective alone (no region, or the stability region):
+    :func:`lmihinf.lmi.synthesize` on the channel.
 
     With one objective and no region nothing couples the channels' certificates, and the
     single-objective engine (elimination SDP, Riccati-boundary polish, explicit controller)
@@ -576,9 +589,14 @@ def _hinf_by_engine(P, spec, settings, t_start):
             res = synthesize(Ps, gamma=cap, settings=settings)
     objectives = dict(hinf=dict(bound_opt=float(res.gamma_opt), bound=float(res.gamma_design),
                                 value=float(res.gamma), ok=bool(res.verification.passed)))
+    CL = P.lft(res.K)
+    region = spec["region"]
+    if region is not None:   # the stability region: reported like any (the verification implies it)
+        w = region.worst(np.linalg.eigvals(np.asarray(CL.A, float)))
+        objectives["region"] = dict(name=region.name, worst_pole=w["pole"], value=w["value"], ok=w["inside"])
     stats = dict(res.stats, method="lmi_mixed", engine="lmi.synthesize (one H-infinity objective, no region)",
                  total=time.perf_counter() - t_start)
-    return MixedResult(K=res.K, closed_loop=P.lft(res.K), objectives=objectives, verification=res.verification,
+    return MixedResult(K=res.K, closed_loop=CL, objectives=objectives, verification=res.verification,
                        certificate=dict(res.certificate), stats=stats, plant=P)
 
 
