@@ -191,11 +191,10 @@ def _pencil_rel_smin(A, B, C, D, s):
 
 def _block_scaled(A, B, C, D):
     """``(A, B / beta, C / c, D / (beta c))`` with powers of 2 that give B and C the norm
-    of A: the same zeros, and a pencil whose relative singular values measure a blockwise
-    relative perturbation of the data. Unscaled, a C of norm 1e3 beside an A of norm 10
-    (a random similarity of a sampled weight, tests/stress_synthesis.py) makes the whole
-    pencil's round-off level 1e2 times A's, and a zero 1e-9 inside the unit circle,
-    resolved by the data to 1e-13, looked as if it were on the circle."""
+    of A: the same zeros. Unscaled, a C of norm 1e3 beside an A of norm 10 (a random
+    similarity of a sampled weight, tests/stress_synthesis.py) makes the whole pencil's
+    round-off level 1e2 times A's, and a zero 1e-9 inside the unit circle, resolved by
+    the data to 1e-13, looked as if it were on the circle (see :func:`_rank_margin`)."""
     na = np.linalg.norm(A, 2) if A.size else 0.0
     if not na > 0:
         return A, B, C, D
@@ -206,6 +205,17 @@ def _block_scaled(A, B, C, D):
 
     beta, c = power(B), power(C)
     return A, B / beta, C / c, D / (beta * c)
+
+
+def _rank_margin(pencils, b):
+    """The largest relative smallest singular value at ``b`` over equivalent scalings of
+    the pencil. Each is a backward error in its own norm: a pencil that is nonsingular
+    to round-off in *some* scaling has no zero at ``b`` within the data's blockwise
+    round-off, so a boundary zero is decided only when every scaling calls the pencil
+    singular. (The block-scaled one alone called a zero at -5e-6 beside a pole at -100
+    singular, tests/stress_synthesis.py's lag1/A=1e-06/W1/lead members; the given one
+    alone a zero 1e-9 inside the unit circle, lag2/A=1e-08/W1/lead/dt=0.01/similar.)"""
+    return max(_pencil_rel_smin(*p, b) for p in pencils)
 
 
 def _nearest(z, i, b):
@@ -534,15 +544,15 @@ def check_assumptions(P, settings=None):
         # boundary zero (a stiff but regular problem).
         near = _on_boundary(z, dt, settings) if z.size else np.zeros(0, bool)
         dtol = _data_tol(Aa.shape[0] + Bb.shape[1] + Cc.shape[0])
-        pencil = _block_scaled(Aa, Bb, Cc, Dd)
+        pencils = ((Aa, Bb, Cc, Dd), _block_scaled(Aa, Bb, Cc, Dd))
         for i, zi in enumerate(z):
             b = _project_to_boundary(zi, dt)
             if not near[i] and abs(zi - b) <= 1e-6 * (pscale + abs(zi)) and _nearest(z, i, b):
-                near[i] = _pencil_rel_smin(*pencil, b) <= dtol
+                near[i] = _rank_margin(pencils, b) <= dtol
         on = z[near] if z.size else z
         if on.size:
             # how marginal the decision is: the pencil's relative rank margin on the boundary
-            margin = min(_pencil_rel_smin(*pencil, _project_to_boundary(zi, dt)) for zi in on)
+            margin = min(_rank_margin(pencils, _project_to_boundary(zi, dt)) for zi in on)
             details = (f"zero(s) on the {boundary}: {_fmt_list(on)} (smallest relative singular "
                        f"value of the pencil there: {margin:.1e})")
         elif z.size:
