@@ -46,6 +46,15 @@ __all__ = ["Response"]
 _EPS = np.finfo(float).eps
 _SPLIT = 134217729.0  # 2^27 + 1 (Dekker's splitting constant for binary64)
 _MAX_REFINE = 6
+# The refined solve of a batch forms products of shape (points, n, 2 m, n); a batch is
+# split so that they stay below this many elements (a 128-state closed loop with 18
+# inputs took 1.7 s for 20 points in one batch against 1.0 s point by point, while the
+# textbook closed loops, a few hundred elements a point, are fastest in one batch)
+_BATCH_ELEMENTS = 2 ** 18
+# the screen's triangular solves are batched (as LU factorizations, O(n^3) a point) up to
+# this order, and done point by point (O(n^2)) beyond: at n = 128 the batched LU took 3x
+# the time of the triangular solves, at n = 8 the loop 5x that of the batch
+_SCREEN_BATCH_N = 32
 # a plain solve is kept when its estimated relative error is below this (far below
 # hinfnorm's rtol; the twice-precision path is ~10x the cost)
 _PLAIN_RTOL = 1e-13
@@ -200,6 +209,9 @@ class Response:
 
         A point where ``p I - A`` is singular in floating point (on a pole) gets ``inf``."""
         C, D = self.C, self.D
+        per = max(1, _BATCH_ELEMENTS // max(1, self.n * self.n * 2 * D.shape[1]))
+        if P.size > per:   # in chunks whose temporaries stay small
+            return np.concatenate([self._refined_many(P[i:i + per]) for i in range(0, P.size, per)])
         try:
             x_hi, x_lo = self._solve_many(P)
         except np.linalg.LinAlgError:
@@ -302,9 +314,13 @@ class Response:
             Ts, Zs = sla.schur(self.A.astype(complex), output="complex")
             self._schur = (Ts, Zs.conj().T @ self.B, self.C @ Zs)
         Ts, ZB, CZ = self._schur
-        # p I - Ts is triangular: its LU (one batched call for all points) pivots nowhere
-        # and is the back substitution itself
-        X = np.linalg.solve(P[:, None, None] * np.eye(self.n)[None] - Ts[None],
-                            np.broadcast_to(ZB, (P.size,) + ZB.shape))
+        n = self.n
+        if n <= _SCREEN_BATCH_N:
+            # p I - Ts is triangular: its LU (one batched call for all points) pivots
+            # nowhere and is the back substitution itself
+            X = np.linalg.solve(P[:, None, None] * np.eye(n)[None] - Ts[None],
+                                np.broadcast_to(ZB, (P.size,) + ZB.shape))
+        else:
+            X = np.stack([sla.solve_triangular(p * np.eye(n) - Ts, ZB, check_finite=False) for p in P])
         out[fin] = _sigma_max(CZ[None] @ X + self.D[None])
         return out
