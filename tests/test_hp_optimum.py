@@ -123,6 +123,17 @@ def test_lmi_gamma_opt_within_1e_6_of_the_50_digit_optimum(name):
     assert _within(P, r.gamma_opt, 1e-6) == (True, True)
 
 
+@pytest.mark.parametrize("name", sorted(_PLANTS))
+def test_lmi_gamma_lower_is_below_the_50_digit_optimum(name):
+    # the certified bracket: the reference calls gamma_lower infeasible
+    P = _PLANTS[name]()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+        r = lmihinf.hinfsyn(P, method="lmi")
+    assert r.gamma_lower is not None and r.gamma_lower <= r.gamma_opt <= r.gamma
+    assert not hp_feasible(_blocks(P), r.gamma_lower)
+
+
 @pytest.mark.xfail(strict=True, reason="known: lag3/W1^2 (a double weight pole at -1e-3, defective) after a "
                    "similarity with cond(T) = 100: the 50-digit optimum of the float data is 2.0440079655, the "
                    "same as the augw realization's, but in double precision the double pole computes as "

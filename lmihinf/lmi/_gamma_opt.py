@@ -27,16 +27,20 @@ re-examined), or, where that method refuses the plant, the bisection of
 (:data:`_tuning.POLISH_ABOVE_RTOL`). The LMI's and the Riccati method's gamma_opt then
 coincide by construction: the SDP's own value (``stats["gamma_opt_sdp"]``) is what the
 cross-check compares. ``gamma_lower`` is the largest certified dual
-bound of all solves (:mod:`lmihinf.lmi._dual_bound`), valid whatever their status.
+bound of all solves (:mod:`lmihinf.lmi._dual_bound`), valid whatever their status; when
+no dual point passes its check, the frequency-wise Parrott bound
+(:mod:`lmihinf._lower_bound`; ``stats["gamma_lower_source"]`` says which).
 """
 
 from __future__ import annotations
 
+import time
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
+from .._lower_bound import parrott_lower_bound
 from . import _tuning
 from ._dual_bound import dual_lower_bound
 from ._elimination import solve_elimination
@@ -197,6 +201,21 @@ def _riccati_gamma(prep, settings, stats):
     return g, lo
 
 
+def _lower_bound(prep, cands, stats):
+    """``(gamma_lower, source)``: the largest certified dual bound of the solves
+    (:mod:`lmihinf.lmi._dual_bound`), else the frequency-wise Parrott bound
+    (:func:`lmihinf._lower_bound.parrott_lower_bound`, valid for any plant; the dual
+    point's floating-point check fails on most, benchmarks/results/lmi_vs_plain.json).
+    ``(None, None)`` when neither gives a positive number."""
+    duals = [c["lower"] for c in cands if c["lower"] is not None]
+    if duals:   # the dual bound of a solve at the optimum: near gamma* (no need for more)
+        return max(duals), "dual"
+    t0 = time.perf_counter()
+    pb, w = parrott_lower_bound(prep.P)
+    stats["parrott_bound"] = dict(value=pb, omega=w, seconds=time.perf_counter() - t0)
+    return (pb, "parrott") if pb > 0 else (None, None)
+
+
 def _more_candidates(prep, cands, settings, stats):
     """The scaled, modal and rescaled solves (module notes 2-4); returns ``modal``."""
     dt, modal = prep.dt, None
@@ -249,8 +268,7 @@ def gamma_optimal(prep, settings, stats):
     if not cands:
         return None
     best, certified = _best(cands)
-    lowers = [c["lower"] for c in cands if c["lower"] is not None]
-    gamma_lower = max(lowers) if lowers else None
+    gamma_lower, lower_source = _lower_bound(prep, cands, stats)
     gamma_opt, source = best["gamma"], best["name"]
     stats["polish"] = "skipped" if not prep.regular else "converged" if pol else "failed"
     if pol is not None:
@@ -260,7 +278,7 @@ def gamma_optimal(prep, settings, stats):
         # a certified bound above the estimate: the estimate is wrong, the bound is not
         gamma_opt = gamma_lower
     stats.update(gamma_opt_sdp=best["gamma"], gamma_opt_source=source, gamma_opt_status=(
-        "optimal" if certified else "estimate"), gamma_lower=gamma_lower)
+        "optimal" if certified else "estimate"), gamma_lower=gamma_lower, gamma_lower_source=lower_source)
     # normalizers of the change-of-variables stage: the best scaled candidate's certificates
     near = _near(cands, best, prep.unit)
     w = near[0] if near else [c for c in cands if c["sc"] is not None][-1] if len(cands) > 1 else None
