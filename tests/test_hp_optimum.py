@@ -107,29 +107,23 @@ def test_reference_is_invariant_under_coordinate_changes():
 @pytest.mark.parametrize("name", sorted(_PLANTS))
 def test_riccati_gamma_opt_within_1e_8_of_the_50_digit_optimum(name):
     P = _PLANTS[name]()
+    assert _within(P, _method(P, "riccati").gamma_opt, 1e-8) == (True, True)
+
+
+def _method(P, method):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", lmihinf.NumericalWarning)
-        g = lmihinf.hinfsyn(P, method="riccati").gamma_opt
-    assert _within(P, g, 1e-8) == (True, True)
+        return lmihinf.hinfsyn(P, method=method)
 
 
 @pytest.mark.parametrize("name", sorted(_PLANTS))
-def test_lmi_gamma_opt_within_1e_6_of_the_50_digit_optimum(name):
+def test_lmi_bracket_and_gamma_opt_against_the_50_digit_optimum(name):
+    # gamma_opt within 1e-6, and the certified bracket: the reference calls gamma_lower
+    # infeasible
     P = _PLANTS[name]()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
-        r = lmihinf.hinfsyn(P, method="lmi")
+    r = _method(P, "lmi")
     assert r.verification.passed
     assert _within(P, r.gamma_opt, 1e-6) == (True, True)
-
-
-@pytest.mark.parametrize("name", sorted(_PLANTS))
-def test_lmi_gamma_lower_is_below_the_50_digit_optimum(name):
-    # the certified bracket: the reference calls gamma_lower infeasible
-    P = _PLANTS[name]()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", lmihinf.NumericalWarning)
-        r = lmihinf.hinfsyn(P, method="lmi")
     assert r.gamma_lower is not None and r.gamma_lower <= r.gamma_opt <= r.gamma
     assert not hp_feasible(_blocks(P), r.gamma_lower)
 
