@@ -63,22 +63,39 @@ def test_paper_reference_as_sinusoids():
         SinusoidalReference((np.nan,))
 
 
+@pytest.fixture(scope="module")
+def chain_accel(numba):
+    """``accel(x, tau, friction, fp, ip) -> (ok, acc)``: the compiled chain at a state."""
+    from lmihinf.sim import _compiled as C
+
+    @numba.njit
+    def accel(x, tau, friction, fp, ip):
+        w = np.zeros(ip[C.W_SIZE])
+        w[ip[C.W_TAU]:ip[C.W_TAU] + tau.size] = tau
+        acc = np.zeros(ip[C.ND])
+        ok = C._chain_accel(x, fp, ip, w, ip[C.W_TAU], friction, acc, 0)
+        return ok, acc
+    return accel
+
+
 @pytest.mark.parametrize("n_modes", [2, 4])
 @pytest.mark.parametrize("friction", [True, False])
-def test_compiled_forward_dynamics_equals_chain(numba, rng, n_modes, friction):
+def test_compiled_forward_dynamics_equals_chain(chain_accel, rng, n_modes, friction):
     from lmihinf.sim import _compiled
 
     robot = _robot(n_modes)
-    chain = _compiled_setup._chain(robot.dynamics_data())
-    work = _compiled.make_work(chain)
+    zero = np.zeros((0, 0))
+    fp, ip = _compiled_setup.pack(_compiled_setup._chain(robot.dynamics_data()), PAPER_REFERENCE.arrays(),
+                                  (zero, np.zeros((0, 3)), np.zeros((3, 0)), np.zeros((3, 3))),
+                                  _compiled.HEADER_SLOTS)
     nd = robot.ndof
-    acc, L = np.empty(nd), np.empty((nd, nd))
     for _ in range(25):
         # configurations over the full circle, rates from inside the friction layer to fast
         x = np.concatenate([rng.uniform(-np.pi, np.pi, 3), rng.uniform(-0.5, 0.5, n_modes),
                             rng.uniform(-2, 2, 3) * rng.choice([1e-3, 1.0, 50.0]), rng.uniform(-3, 3, n_modes)])
         tau = rng.standard_normal(3)
-        assert _compiled.chain_accel(x, tau, friction, chain, work, acc, L)
+        ok, acc = chain_accel(x, tau, friction, fp, ip)
+        assert ok
         ref = robot.forward_dynamics(x, tau, friction=friction)[nd:]
         np.testing.assert_allclose(acc, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
 

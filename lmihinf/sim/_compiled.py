@@ -144,17 +144,59 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.types import Array, boolean, float64, int64, void
 
 # LLVM may contract to FMAs and reassociate (measured 8 % less wall time on the default
 # job); not "nnan"/"ninf": the divergence test needs math.isfinite to see NaN and inf
 _FAST = {"contract", "reassoc", "nsz", "arcp"}
 
-__all__ = ["chain_accel", "make_work", "integrate", "ROS34PW2"]
+__all__ = ["integrate", "ROS34PW2", "HEADER_SLOTS"]
 
-# the kernels only integrate() calls: without the Python and C entry points numba would
-# otherwise generate, optimize and compile for each of them (unboxing every argument
-# array: ~20 % of their optimized LLVM code, measured by inspect_llvm)
-_internal = njit(cache=True, fastmath=_FAST, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
+
+def _internal(signature):
+    """A kernel only integrate() calls, compiled for exactly ``signature``.
+
+    Without the Python and C entry points numba would otherwise generate, optimize and
+    compile for each of them; the explicit signature keeps numba from compiling one
+    specialization per literal argument (``oo=0`` and ``oo=nd`` were two copies of the
+    chain before).
+    """
+    return njit(signature, cache=True, fastmath=_FAST, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
+
+_V, _M, _I = Array(float64, 1, "C"), Array(float64, 2, "C"), Array(int64, 1, "C")
+
+# -- the packed arguments ----------------------------------------------------------------
+# The kernels take the chain, the reference and the controller as two flat arrays, ``fp``
+# (floats) and ``ip`` (integers), and all their scratch vectors as one float array ``w``.
+# ``ip`` begins with a header: the sizes, then the offset of each part in ``ip``, ``fp``
+# or ``w`` (:func:`lmihinf.sim._compiled_setup.pack` lays them out). Why flat: numba
+# passes a tuple of arrays between its functions as every field of every array (13
+# arrays for the chain alone) and unboxes, types and lowers each one; that argument
+# traffic was most of the compile time and a third of a right-hand side's run time.
+HEADER_SLOTS = (
+    # sizes: degrees of freedom, joints, relative angles, modal generators, monomials,
+    # monomial degree, lower-triangle nonzeros of M, reference terms, controller order
+    "ND", "NJ", "NA", "NQ", "NB", "DEG", "NLOW", "NREF", "NK",
+    # offsets in ip: qgen, picks (DEG x NB), Cm column pointers (NB + 1) and rows, the
+    # (i, j) of each lower-triangle entry, the joint of each reference term
+    "I_QGEN", "I_PICKS", "I_MPTR", "I_MROW", "I_LOWI", "I_LOWJ", "I_RJ",
+    # offsets in fp: L_ang (NA x ND), Cm values, K_q, K_theta, F_c, D_q, eps, reference
+    # offset, amplitudes, omegas, phases, controller Ak, Bk, Ck, Dk (row-major)
+    "F_LANG", "F_MVAL", "F_KQ", "F_KT", "F_FC", "F_DQ", "F_EPS", "F_ROFF", "F_RAMP", "F_ROM", "F_RPH",
+    "F_AK", "F_BK", "F_CK", "F_DK",
+    # offsets in w: generators and their rates, monomials and their rates, [M; dM/dt]
+    # lower triangles, r^T E_ij r, s_j, reverse-mode gradient, Cholesky factor (ND x ND),
+    # torque, base torque of the Jacobian, held torque, noise, error, reference rate,
+    # reference; and the length of w
+    "W_G", "W_GD", "W_BAS", "W_BASD", "W_MD", "W_WQ", "W_SQ", "W_GG", "W_L", "W_TAU", "W_TAU0", "W_TAUH",
+    "W_NOISE", "W_E", "W_DE", "W_THD", "W_SIZE")
+(ND, NJ, NA, NQ, NB, DEG, NLOW, NREF, NK,
+ I_QGEN, I_PICKS, I_MPTR, I_MROW, I_LOWI, I_LOWJ, I_RJ,
+ F_LANG, F_MVAL, F_KQ, F_KT, F_FC, F_DQ, F_EPS, F_ROFF, F_RAMP, F_ROM, F_RPH, F_AK, F_BK, F_CK, F_DK,
+ W_G, W_GD, W_BAS, W_BASD, W_MD, W_WQ, W_SQ, W_GG, W_L, W_TAU, W_TAU0, W_TAUH, W_NOISE, W_E, W_DE, W_THD,
+ W_SIZE) = range(len(HEADER_SLOTS))
 
 
 def _ros34pw2():
@@ -195,289 +237,256 @@ OK, DIVERGED, STEP_UNDERFLOW = 0, 1, 2
 
 
 # -- chain dynamics ---------------------------------------------------------------------
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _monomials(c, r, chain, work):
-    """Monomials of the generators at c, their time derivatives along r, and the generators.
+@_internal(void(_V, _V, _I, _V))
+def _monomials(x, fp, ip, w):
+    """Monomials of the generators at c = x[:ND], their time derivatives along r = x[ND:2 ND].
 
     ``g = [cos b; sin b; q; 1]`` with ``b = L_ang c``; ``gd = dg/dt = [-sin b bd; cos b bd;
     dq; 0]`` with ``bd = L_ang r``; ``basis_j = prod_d g[picks[d, j]]`` and ``basisd_j`` its
     derivative by the product rule.
     """
-    lang, qgen, picks = chain[0], chain[1], chain[2]
-    g, gd, basis, basisd = work[0], work[1], work[2], work[3]
-    na = lang.shape[0]
-    nd = c.shape[0]
+    nd, na, nq, nb, deg = ip[ND], ip[NA], ip[NQ], ip[NB], ip[DEG]
+    ol, oq, op = ip[F_LANG], ip[I_QGEN], ip[I_PICKS]
+    og, ogd, ob, obd = ip[W_G], ip[W_GD], ip[W_BAS], ip[W_BASD]
     for a in range(na):
         s = 0.0
         sd = 0.0
         for k in range(nd):
-            s += lang[a, k] * c[k]
-            sd += lang[a, k] * r[k]
+            s += fp[ol + a * nd + k] * x[k]
+            sd += fp[ol + a * nd + k] * x[nd + k]
         cs = math.cos(s)
         sn = math.sin(s)
-        g[a] = cs
-        g[na + a] = sn
-        gd[a] = -sn * sd
-        gd[na + a] = cs * sd
-    for i in range(qgen.shape[0]):
-        g[2 * na + i] = c[qgen[i]]
-        gd[2 * na + i] = r[qgen[i]]
-    g[g.shape[0] - 1] = 1.0
-    gd[g.shape[0] - 1] = 0.0
-    deg = picks.shape[0]
-    for j in range(picks.shape[1]):
+        w[og + a] = cs
+        w[og + na + a] = sn
+        w[ogd + a] = -sn * sd
+        w[ogd + na + a] = cs * sd
+    for i in range(nq):
+        w[og + 2 * na + i] = x[ip[oq + i]]
+        w[ogd + 2 * na + i] = x[nd + ip[oq + i]]
+    w[og + 2 * na + nq] = 1.0
+    w[ogd + 2 * na + nq] = 0.0
+    for j in range(nb):
         p = 1.0
         pd = 0.0
         for d in range(deg):
-            gj = g[picks[d, j]]
-            pd = pd * gj + p * gd[picks[d, j]]
+            k = ip[op + d * nb + j]
+            gj = w[og + k]
+            pd = pd * gj + p * w[ogd + k]
             p *= gj
-        basis[j] = p
-        basisd[j] = pd
+        w[ob + j] = p
+        w[obd + j] = pd
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _cholesky_solve(L, b):
-    """Solve L L^T x = b in place (b overwritten by x)."""
-    n = L.shape[0]
-    for i in range(n):
-        s = b[i]
+@_internal(void(_V, int64, int64, _V, int64))
+def _cholesky_solve(w, oL, nd, b, ob):
+    """Solve L L^T x = b[ob:ob + nd] in place, L the (nd, nd) factor at w[oL:] (row-major)."""
+    for i in range(nd):
+        s = b[ob + i]
         for k in range(i):
-            s -= L[i, k] * b[k]
-        b[i] = s / L[i, i]
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * b[k]
-        b[i] = s / L[i, i]
+            s -= w[oL + i * nd + k] * b[ob + k]
+        b[ob + i] = s / w[oL + i * nd + i]
+    for i in range(nd - 1, -1, -1):
+        s = b[ob + i]
+        for k in range(i + 1, nd):
+            s -= w[oL + k * nd + i] * b[ob + k]
+        b[ob + i] = s / w[oL + i * nd + i]
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _cholesky(L):
-    """Cholesky factor of the symmetric matrix whose lower triangle is in L, in place."""
-    nd = L.shape[0]
+@_internal(boolean(_V, int64, int64))
+def _cholesky(w, oL, nd):
+    """Cholesky factor of the symmetric matrix whose lower triangle is at w[oL:], in place."""
     for j in range(nd):
-        s = L[j, j]
+        s = w[oL + j * nd + j]
         for k in range(j):
-            s -= L[j, k] * L[j, k]
+            s -= w[oL + j * nd + k] * w[oL + j * nd + k]
         if not s > 0.0:
             return False
-        L[j, j] = math.sqrt(s)
+        w[oL + j * nd + j] = math.sqrt(s)
         for i in range(j + 1, nd):
-            s = L[i, j]
+            s = w[oL + i * nd + j]
             for k in range(j):
-                s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
+                s -= w[oL + i * nd + k] * w[oL + j * nd + k]
+            w[oL + i * nd + j] = s / w[oL + j * nd + j]
     return True
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def chain_accel(x, tau, friction, chain, work, acc, L):
-    """Accelerations ``acc`` of the chain at state x and torques tau; L: Cholesky of M.
+@_internal(boolean(_V, _V, _I, _V, int64, boolean, _V, int64))
+def _chain_accel(x, fp, ip, w, ot, friction, out, oo):
+    """Accelerations of the chain at state x[:2 ND], torques w[ot:ot + NJ], into out[oo:oo + ND].
 
     One pass over the nonzeros of ``Cm`` (lower triangle, compressed by monomial) gives
     ``M``, ``dM/dt = Cm basisd`` and ``s_j = r^T (Cm)_j r`` (the quadratic form of each
     monomial's coefficient matrix); the Coriolis vector is then
     ``h = dM/dt r - 1/2 grad_c(r^T M r)`` with the gradient ``sum_j s_j grad basis_j``
-    taken by reverse-mode differentiation through the monomials and generators. Returns
-    False when M is not numerically positive definite.
+    taken by reverse-mode differentiation through the monomials and generators. Leaves
+    the Cholesky factor of M at ``w[ip[W_L]:]``; returns False when M is not numerically
+    positive definite.
     """
-    lang, qgen, picks = chain[0], chain[1], chain[2]
-    m_ptr, m_row, m_val, low_i, low_j = chain[3], chain[4], chain[5], chain[6], chain[7]
-    Kq, Kt, Fc, Dq, eps = chain[8], chain[9], chain[10], chain[11], chain[12]
-    g, basis, basisd, md, w, sq, gg = work[0], work[2], work[3], work[4], work[5], work[6], work[7]
-    nd = L.shape[0]
-    nj = tau.shape[0]
-    c = x[:nd]
-    r = x[nd:]
-    _monomials(c, r, chain, work)
-    n_low = low_i.shape[0]
+    nd, nj, na, nq, nb, deg, n_low = ip[ND], ip[NJ], ip[NA], ip[NQ], ip[NB], ip[DEG], ip[NLOW]
+    oli, olj, omp, omr, op, oq = ip[I_LOWI], ip[I_LOWJ], ip[I_MPTR], ip[I_MROW], ip[I_PICKS], ip[I_QGEN]
+    omv, ol = ip[F_MVAL], ip[F_LANG]
+    og, ob, obd, omd, owq, osq, ogg, oL = ip[W_G], ip[W_BAS], ip[W_BASD], ip[W_MD], ip[W_WQ], ip[W_SQ], ip[W_GG], \
+        ip[W_L]
+    _monomials(x, fp, ip, w)
     for q in range(n_low):
-        i = low_i[q]
-        j = low_j[q]
-        w[q] = r[i] * r[j] * (1.0 if i == j else 2.0)  # r^T E_ij r of the symmetric pair
-        md[q] = 0.0
-        md[n_low + q] = 0.0
-    for col in range(m_ptr.shape[0] - 1):
-        b = basis[col]
-        bd = basisd[col]
+        i = ip[oli + q]
+        j = ip[olj + q]
+        w[owq + q] = x[nd + i] * x[nd + j] * (1.0 if i == j else 2.0)  # r^T E_ij r of the symmetric pair
+        w[omd + q] = 0.0
+        w[omd + n_low + q] = 0.0
+    for col in range(nb):
+        b = w[ob + col]
+        bd = w[obd + col]
         s = 0.0
-        for e in range(m_ptr[col], m_ptr[col + 1]):
-            q = m_row[e]
-            v = m_val[e]
-            md[q] += v * b
-            md[n_low + q] += v * bd
-            s += v * w[q]
-        sq[col] = s
+        for e in range(ip[omp + col], ip[omp + col + 1]):
+            q = ip[omr + e]
+            v = fp[omv + e]
+            w[omd + q] += v * b
+            w[omd + n_low + q] += v * bd
+            s += v * w[owq + q]
+        w[osq + col] = s
     # reverse mode: gg[m] = sum_j s_j d basis_j / d g_m
-    for m in range(gg.shape[0]):
-        gg[m] = 0.0
-    deg = picks.shape[0]
-    for j in range(picks.shape[1]):
-        sj = sq[j]
+    for m in range(2 * na + nq + 1):
+        w[ogg + m] = 0.0
+    for j in range(nb):
+        sj = w[osq + j]
         if sj == 0.0:
             continue
         for d in range(deg):
             p = sj
             for e2 in range(deg):
                 if e2 != d:
-                    p *= g[picks[e2, j]]
-            gg[picks[d, j]] += p
+                    p *= w[og + ip[op + e2 * nb + j]]
+            w[ogg + ip[op + d * nb + j]] += p
     for i in range(nd):
         for j in range(nd):
-            L[i, j] = 0.0
-        acc[i] = 0.0
+            w[oL + i * nd + j] = 0.0
+        out[oo + i] = 0.0
     for q in range(n_low):
-        i = low_i[q]
-        j = low_j[q]
-        L[i, j] = md[q]
-        mdq = md[n_low + q]
-        acc[i] -= mdq * r[j]          # -(dM/dt r), symmetric dM/dt from its lower triangle
+        i = ip[oli + q]
+        j = ip[olj + q]
+        w[oL + i * nd + j] = w[omd + q]
+        mdq = w[omd + n_low + q]
+        out[oo + i] -= mdq * x[nd + j]          # -(dM/dt r), symmetric dM/dt from its lower triangle
         if i != j:
-            acc[j] -= mdq * r[i]
+            out[oo + j] -= mdq * x[nd + i]
     # + 1/2 grad_c(r^T M r) through g = [cos b; sin b; q]
-    na = lang.shape[0]
     for a in range(na):
-        coef = 0.5 * (-g[na + a] * gg[a] + g[a] * gg[na + a])
+        coef = 0.5 * (-w[og + na + a] * w[ogg + a] + w[og + a] * w[ogg + na + a])
         for k in range(nd):
-            acc[k] += coef * lang[a, k]
-    for i in range(qgen.shape[0]):
-        acc[qgen[i]] += 0.5 * gg[2 * na + i]
+            out[oo + k] += coef * fp[ol + a * nd + k]
+    for i in range(nq):
+        out[oo + ip[oq + i]] += 0.5 * w[ogg + 2 * na + i]
     for i in range(nj):
-        acc[i] += tau[i]
+        out[oo + i] += w[ot + i]
     nm = nd - nj
+    okq = ip[F_KQ]
     for i in range(nm):
         s = 0.0
         for k in range(nm):
-            s += Kq[i, k] * c[nj + k]
-        acc[nj + i] -= s
+            s += fp[okq + i * nm + k] * x[nj + k]
+        out[oo + nj + i] -= s
     if friction:
+        okt, ofc, odq, eps = ip[F_KT], ip[F_FC], ip[F_DQ], fp[ip[F_EPS]]
         for i in range(nj):
-            acc[i] -= Kt[i] * r[i] + Fc[i] * math.tanh(r[i] / eps)
+            out[oo + i] -= fp[okt + i] * x[nd + i] + fp[ofc + i] * math.tanh(x[nd + i] / eps)
         for i in range(nm):
-            acc[nj + i] -= Dq[i] * r[nj + i]
-    ok = _cholesky(L)
+            out[oo + nj + i] -= fp[odq + i] * x[nd + nj + i]
+    ok = _cholesky(w, oL, nd)
     if ok:
-        _cholesky_solve(L, acc)
+        _cholesky_solve(w, oL, nd, out, oo)
     return ok
-
-
-def _make_work(chain):
-    """Scratch arrays of chain_accel: g, gd, basis, basisd, [M; dM/dt] lower, w, s, gg."""
-    nb = chain[2].shape[1]
-    ng = chain[0].shape[0] * 2 + chain[1].shape[0] + 1
-    n_low = chain[6].shape[0]
-    return (np.empty(ng), np.empty(ng), np.empty(nb), np.empty(nb), np.empty(2 * n_low), np.empty(n_low),
-            np.empty(nb), np.empty(ng))
-
-
-make_work = njit(cache=True, fastmath=_FAST)(_make_work)
 
 
 # -- closed loop ----------------------------------------------------------------------
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _reference(t, ref, out, dout, derivative):
-    """theta_d(t) (and its derivative if asked) from (offset, joint, amplitude, omega, phase)."""
-    off, ch, amp, om, ph = ref
-    for i in range(off.shape[0]):
-        out[i] = off[i]
-        dout[i] = 0.0
-    for k in range(amp.shape[0]):
-        arg = om[k] * t + ph[k]
-        out[ch[k]] += amp[k] * math.sin(arg)
+@_internal(void(float64, _V, _I, _V, boolean))
+def _reference(t, fp, ip, w, derivative):
+    """theta_d(t) into w[W_THD:] (and its derivative into w[W_DE:] if asked)."""
+    nj, nref = ip[NJ], ip[NREF]
+    oth, ode, oof, orj, oam, oom, oph = ip[W_THD], ip[W_DE], ip[F_ROFF], ip[I_RJ], ip[F_RAMP], ip[F_ROM], ip[F_RPH]
+    for i in range(nj):
+        w[oth + i] = fp[oof + i]
+        w[ode + i] = 0.0
+    for k in range(nref):
+        arg = fp[oom + k] * t + fp[oph + k]
+        ch = ip[orj + k]
+        w[oth + ch] += fp[oam + k] * math.sin(arg)
         if derivative:
-            dout[ch[k]] += amp[k] * om[k] * math.cos(arg)
+            w[ode + ch] += fp[oam + k] * fp[oom + k] * math.cos(arg)
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _affine(M, x, N, e, out):
-    """``out = M x + N e``: the controller's output and state equations."""
-    for i in range(out.shape[0]):
+@_internal(void(_V, int64, int64, _V, int64, int64, _V, int64, int64, _V, int64, int64))
+def _affine(fp, om, on, x, ox, nx, e, oe, ne, out, oo, n_out):
+    """``out = M x + N e`` (M, N row-major at fp[om:], fp[on:]): the controller's equations."""
+    for i in range(n_out):
         s = 0.0
-        for k in range(x.shape[0]):
-            s += M[i, k] * x[k]
-        for k in range(e.shape[0]):
-            s += N[i, k] * e[k]
-        out[i] = s
+        for k in range(nx):
+            s += fp[om + i * nx + k] * x[ox + k]
+        for k in range(ne):
+            s += fp[on + i * ne + k] * e[oe + k]
+        out[oo + i] = s
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _record(X_out, tau_out, i_out, z, tau):
-    """Write the robot state and the torque as output row ``i_out``."""
+@_internal(void(_M, _M, int64, _V, _V, int64))
+def _record(X_out, tau_out, i_out, z, w, ot):
+    """Write the robot state and the torque w[ot:] as output row ``i_out``."""
     for i in range(X_out.shape[1]):
         X_out[i_out, i] = z[i]
-    for i in range(tau.shape[0]):
-        tau_out[i_out, i] = tau[i]
+    for i in range(tau_out.shape[1]):
+        tau_out[i_out, i] = w[ot + i]
 
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, derivative=False):
-    """tau = Ck xk + Dk e for a continuous controller (e from z), the held torque otherwise."""
-    Ak, Bk, Ck, Dk = ctrl
-    e, de, th_d = cl_work
-    nj = tau.shape[0]
+@_internal(void(float64, _V, _V, _I, _V, boolean, boolean))
+def _torque(t, z, fp, ip, w, continuous, derivative):
+    """w[W_TAU:] = Ck xk + Dk e for a continuous controller (e from z), the held torque otherwise."""
+    nj, nd, nk = ip[NJ], ip[ND], ip[NK]
+    otau = ip[W_TAU]
     if not continuous:
+        oh = ip[W_TAUH]
         for i in range(nj):
-            tau[i] = tau_held[i]
+            w[otau + i] = w[oh + i]
         return
-    _reference(t, ref, th_d, de, derivative)
+    _reference(t, fp, ip, w, derivative)
+    oe, oth, on = ip[W_E], ip[W_THD], ip[W_NOISE]
     for i in range(nj):
-        e[i] = th_d[i] - z[i] - noise_now[i]
-    _affine(Ck, z[nr:], Dk, e, tau)
+        w[oe + i] = w[oth + i] - z[i] - w[on + i]
+    _affine(fp, ip[F_CK], ip[F_DK], z, 2 * nd, nk, w, oe, nj, w, otau, nj)
 
 
-@_internal
-def _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L, out):
+@_internal(boolean(float64, _V, _V, _I, _V, boolean, boolean, _V))
+def _rhs(t, z, fp, ip, w, friction, continuous, out):
     """Closed-loop right-hand side F(t, z) into out; False if M lost definiteness."""
-    Ak, Bk, Ck, Dk = ctrl
-    e = cl_work[0]
-    nd = L.shape[0]
+    nd, nj, nk = ip[ND], ip[NJ], ip[NK]
     nr = 2 * nd
-    _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau)
-    ok = chain_accel(z[:nr], tau, friction, chain, work, acc, L)
+    _torque(t, z, fp, ip, w, continuous, False)
+    ok = _chain_accel(z, fp, ip, w, ip[W_TAU], friction, out, nd)
     for i in range(nd):
         out[i] = z[nd + i]
-        out[nd + i] = acc[i]
     if continuous:
-        _affine(Ak, z[nr:], Bk, e, out[nr:])
+        _affine(fp, ip[F_AK], ip[F_BK], z, nr, nk, w, ip[W_E], nj, out, nr, nk)
     return ok
 
 
-@_internal
-def _accel(x, tau, friction, chain, work, acc, L):
-    """:func:`chain_accel` as a called (not inlined) kernel, for the Jacobian's evaluations.
-
-    ``_jacobian`` evaluates the chain ``2 ndof + 1`` times per Jacobian, a small share of
-    the run, so it calls this one compiled copy instead of inlining the largest kernel
-    at its two call sites: each inlined copy is copied, typed, lowered and optimized
-    again (see the module docstring).
-    """
-    return chain_accel(x, tau, friction, chain, work, acc, L)
-
-
-@_internal
-def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L,
-              J, ft, ju, zp, fp):
+@_internal(void(float64, _V, _V, _V, _I, _V, boolean, boolean, _M, _V, _M, _V, _V))
+def _jacobian(t, z, f0, fp, ip, w, friction, continuous, J, ft, ju, zp, fv):
     """Closed-loop Jacobian J (robot block by forward differences) and dF/dt (exact)."""
-    Ak, Bk, Ck, Dk = ctrl
-    de = cl_work[1]
-    nd = L.shape[0]
+    nd, nj = ip[ND], ip[NJ]
     nr = 2 * nd
-    nj = tau.shape[0]
     n = z.shape[0]
-    nk = Ak.shape[0] if continuous else 0
+    nk = ip[NK] if continuous else 0
+    oak, obk, ock, odk = ip[F_AK], ip[F_BK], ip[F_CK], ip[F_DK]
+    oL, otau, ot0, ode = ip[W_L], ip[W_TAU], ip[W_TAU0], ip[W_DE]
     # base point: torque and Cholesky factor (for d acc / d tau = M^-1 [I; 0])
-    _torque(t, z, nr, ctrl, continuous, noise_now, tau_held, ref, cl_work, tau, True)
-    _accel(z[:nr], tau, friction, chain, work, acc, L)
+    _torque(t, z, fp, ip, w, continuous, True)
+    _chain_accel(z, fp, ip, w, otau, friction, fv, 0)
     for j in range(nj):
         for i in range(nd):
-            fp[i] = 1.0 if i == j else 0.0
-        _cholesky_solve(L, fp)
+            fv[i] = 1.0 if i == j else 0.0
+        _cholesky_solve(w, oL, nd, fv, 0)
         for i in range(nd):
-            ju[i, j] = fp[i]
+            ju[i, j] = fv[i]
     for i in range(nj):
-        cl_work[2][i] = tau[i]  # the base torque (cl_work[2] is free after _torque)
-    tau0 = cl_work[2]
+        w[ot0 + i] = w[otau + i]  # the base torque
     for i in range(n):
         for j in range(n):
             J[i, j] = 0.0
@@ -485,9 +494,9 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
         J[i, nd + i] = 1.0
     for i in range(nk):
         for j in range(nk):
-            J[nr + i, nr + j] = Ak[i, j]
+            J[nr + i, nr + j] = fp[oak + i * nk + j]
         for j in range(nj):
-            J[nr + i, j] = -Bk[i, j]
+            J[nr + i, j] = -fp[obk + i * nj + j]
     for i in range(n):
         ft[i] = 0.0
     # d acc / d x at fixed torque: forward differences of the compiled chain
@@ -497,23 +506,23 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
     for j in range(nr):
         h = sq * max(1.0, abs(z[j]))
         zp[j] = z[j] + h
-        _accel(zp[:nr], tau0, friction, chain, work, fp, L)
+        _chain_accel(zp, fp, ip, w, ot0, friction, fv, 0)
         zp[j] = z[j]
         for i in range(nd):
-            J[nd + i, j] = (fp[i] - f0[nd + i]) / h
+            J[nd + i, j] = (fv[i] - f0[nd + i]) / h
     # tau = Ck xk + Dk (theta_d - theta - n): d tau / d theta = -Dk
     for i in range(nd if continuous else 0):
         for j in range(nj):
             s = 0.0
             for k in range(nj):
-                s += ju[i, k] * Dk[k, j]
+                s += ju[i, k] * fp[odk + k * nj + j]
             J[nd + i, j] -= s
     # d tau / d xk = Ck, d tau / dt = Dk dtheta_d / dt
     for i in range(nd):
         for j in range(nk):
             s = 0.0
             for k in range(nj):
-                s += ju[i, k] * Ck[k, j]
+                s += ju[i, k] * fp[ock + k * nk + j]
             J[nd + i, nr + j] = s
     if continuous:
         for i in range(nd):
@@ -521,18 +530,18 @@ def _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, 
             for k in range(nj):
                 sk = 0.0
                 for m in range(nj):
-                    sk += Dk[k, m] * de[m]
+                    sk += fp[odk + k * nj + m] * w[ode + m]
                 s += ju[i, k] * sk
             ft[nd + i] = s
         for i in range(nk):
             s = 0.0
             for k in range(nj):
-                s += Bk[i, k] * de[k]
+                s += fp[obk + i * nj + k] * w[ode + k]
             ft[nr + i] = s
 
 
 # -- dense LU -------------------------------------------------------------------------
-@_internal
+@_internal(boolean(_M, _I))
 def _lu(A, piv):
     """LU with partial pivoting in place; False if singular."""
     n = A.shape[0]
@@ -561,7 +570,7 @@ def _lu(A, piv):
     return True
 
 
-@_internal
+@_internal(void(_M, _I, _V))
 def _lu_solve(A, piv, b):
     n = A.shape[0]
     for k in range(n):
@@ -582,7 +591,7 @@ def _lu_solve(A, piv, b):
         b[i] = s / A[i, i]
 
 
-@_internal
+@_internal(void(_M, float64, int64, _M))
 def _reduced_matrix(J, hg, nd, R):
     """``R = I / hg - J22 - hg J21`` over the rates and controller states.
 
@@ -601,7 +610,7 @@ def _reduced_matrix(J, hg, nd, R):
             R[i, j] -= hg * J[nd + i, j]
 
 
-@_internal
+@_internal(void(_M, _I, _M, float64, int64, _V, _V))
 def _reduced_solve(R, piv, J, hg, nd, b, y):
     """Solve ``(I / hg - J) u = b`` in place in b, with R from :func:`_reduced_matrix`."""
     m = R.shape[0]
@@ -619,8 +628,8 @@ def _reduced_solve(R, piv, J, hg, nd, b, y):
 
 # -- the integration ------------------------------------------------------------------
 @njit(cache=True, fastmath=_FAST)
-def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_end, t_grid, friction, chain, ctrl,
-              continuous, ref, coef, rtol, atol, max_state, max_step, h0, jac_age, X_out, tau_out, counts):
+def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_end, t_grid, fp, ip, coef, friction,
+              continuous, rtol, atol, max_state, max_step, h0, jac_age, X_out, tau_out, counts):
     """Integrate the closed loop over all segments ``[bounds[s], bounds[s + 1]]``.
 
     Parameters
@@ -642,6 +651,10 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
         segment with ``i < seg_out_end[s]``).
     t_grid : (N,) float array
         Output times.
+    fp, ip : float and int64 arrays
+        The chain, the reference and the controller, packed (see :data:`HEADER_SLOTS`).
+    coef : tuple
+        :data:`ROS34PW2`.
     X_out, tau_out : (N, 2 ndof), (N, n_joints) float arrays
         Filled with the robot state and torque at the output times.
     counts : (6,) int64 array
@@ -658,16 +671,11 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     """
     a_c, c_c, m_c, mh_c, al_c, ga_c, gamma, err_exp = coef
     n_st = a_c.shape[0]
-    Ak, Bk, Ck, Dk = ctrl
     n = z0.shape[0]
-    nj = seg_noise.shape[1]
-    nr = X_out.shape[1]
-    nd = nr // 2
-    work = make_work(chain)
-    cl_work = (np.empty(nj), np.empty(nj), np.empty(nj))
-    tau = np.empty(nj)
-    acc = np.empty(nd)
-    L = np.empty((nd, nd))
+    nd, nj, nk = ip[ND], ip[NJ], ip[NK]
+    nr = 2 * nd
+    otau, oh, on, oe, oth = ip[W_TAU], ip[W_TAUH], ip[W_NOISE], ip[W_E], ip[W_THD]
+    w = np.zeros(ip[W_SIZE])
     J = np.empty((n, n))
     W = np.empty((n - nd, n - nd))
     piv = np.empty(n - nd, np.int64)
@@ -675,7 +683,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     ft = np.empty(n)
     ju = np.empty((nd, nj))
     zp = np.empty(n)
-    fp = np.empty(nd)
+    fv = np.empty(nd)
     f0 = np.empty(n)
     fs = np.empty(n)
     zs = np.empty(n)
@@ -683,10 +691,9 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     U = np.empty((n_st, n))
     z = z0.copy()
     xk = xk0.copy()
-    tau_held = tau_held0.copy()
-    e = np.empty(nj)
-    th_d = np.empty(nj)
-    de = np.empty(nj)
+    xn = np.empty(nk)
+    for i in range(nj):
+        w[oh + i] = tau_held0[i]
     h = h0
     i_out = 0
     n_seg = bounds.shape[0] - 1
@@ -695,22 +702,23 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     for s in range(n_seg):
         a = bounds[s]
         b = bounds[s + 1]
-        noise_now = seg_noise[s]
+        for i in range(nj):
+            w[on + i] = seg_noise[s, i]
         if not continuous and seg_ctrl_sample[s]:
             # discrete controller sample: tau_k = Ck xk + Dk e_k, xk <- Ak xk + Bk e_k
-            _reference(a, ref, th_d, de, False)
+            _reference(a, fp, ip, w, False)
             for i in range(nj):
-                e[i] = th_d[i] - z[i] - noise_now[i]
-            xn = np.empty(Ak.shape[0])
-            _affine(Ck, xk, Dk, e, tau_held)
-            _affine(Ak, xk, Bk, e, xn)
-            xk[:] = xn
+                w[oe + i] = w[oth + i] - z[i] - w[on + i]
+            _affine(fp, ip[F_CK], ip[F_DK], xk, 0, nk, w, oe, nj, w, oh, nj)
+            _affine(fp, ip[F_AK], ip[F_BK], xk, 0, nk, w, oe, nj, xn, 0, nk)
+            for i in range(nk):
+                xk[i] = xn[i]
         t = a
-        f_ok = _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L, f0)
+        f_ok = _rhs(t, z, fp, ip, w, friction, continuous, f0)
         counts[0] += 1
         # output at the segment start
         if i_out < seg_out_end[s] and abs(t_grid[i_out] - t) <= 1e-12 * max(1.0, t):
-            _record(X_out, tau_out, i_out, z, tau)
+            _record(X_out, tau_out, i_out, z, w, otau)
             i_out += 1
         need_jac = True
         h_acc = 0.0
@@ -733,8 +741,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
                 status = STEP_UNDERFLOW
                 break
             if need_jac:
-                _jacobian(t, z, f0, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau,
-                          acc, L, J, ft, ju, zp, fp)
+                _jacobian(t, z, f0, fp, ip, w, friction, continuous, J, ft, ju, zp, fv)
                 counts[0] += nr
                 counts[1] += 1
                 need_jac = False
@@ -755,8 +762,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
                             for j in range(st):
                                 v += a_c[st, j] * U[j, i]
                             zs[i] = v
-                        if not _rhs(t + al_c[st] * hh, zs, friction, chain, ctrl, continuous, noise_now, tau_held,
-                                    ref, work, cl_work, tau, acc, L, fs):
+                        if not _rhs(t + al_c[st] * hh, zs, fp, ip, w, friction, continuous, fs):
                             good = False
                         counts[0] += 1
                     for i in range(n):
@@ -824,20 +830,24 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
             if not finite or big > max_state:
                 status = DIVERGED
                 break
-            f_ok = _rhs(t, z, friction, chain, ctrl, continuous, noise_now, tau_held, ref, work, cl_work, tau, acc, L,
-                        f0)
+            f_ok = _rhs(t, z, fp, ip, w, friction, continuous, f0)
             counts[0] += 1
             age += 1
             if age >= jac_age:
                 need_jac = True
             if hit and i_out < seg_out_end[s] and abs(t_grid[i_out] - t) <= 1e-12 * max(1.0, t):
-                _record(X_out, tau_out, i_out, z, tau)
+                _record(X_out, tau_out, i_out, z, w, otau)
                 i_out += 1
         if status != OK:
             break
     counts[5] += i_out
-    # the final state, for a caller that integrates the horizon in chunks
-    z0[:] = z
-    xk0[:] = xk
-    tau_held0[:] = tau_held
+    # the final state, for a caller that integrates the horizon in chunks (element by
+    # element: a slice assignment compiles numba's shape-mismatch error path, ~10 % of
+    # the whole compile time)
+    for i in range(n):
+        z0[i] = z[i]
+    for i in range(xk.shape[0]):
+        xk0[i] = xk[i]
+    for i in range(nj):
+        tau_held0[i] = w[oh + i]
     return status, t, h

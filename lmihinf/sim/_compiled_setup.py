@@ -28,7 +28,7 @@ import numpy as np
 from . import _jit_cache
 from ._scenario import PAPER_REFERENCE, SinusoidalReference, paper_reference
 
-__all__ = ["load", "unsupported_reason", "run", "compile_kernels"]
+__all__ = ["load", "unsupported_reason", "pack", "run", "compile_kernels"]
 
 
 def load():
@@ -65,11 +65,11 @@ def unsupported_reason(robot, reference, jacobian, n_joints):
 
 
 def _chain(data):
-    """The tuple the kernels take: ``Cm``'s lower triangle compressed by monomial.
+    """The chain's arrays as the kernels read them: ``Cm``'s lower triangle compressed by monomial.
 
-    Entries ``(q, j, v)``: ``M[low_i[q], low_j[q]] += v basis_j``. The Coriolis term needs
-    no ``Cd``: the kernel differentiates the monomials themselves (see
-    :func:`lmihinf.sim._compiled.chain_accel`).
+    Entries ``(q, j, v)``: ``M[low_i[q], low_j[q]] += v basis_j``, in ``m_ptr[j]:m_ptr[j +
+    1]``. The Coriolis term needs no ``Cd``: the kernel differentiates the monomials
+    themselves (see :func:`lmihinf.sim._compiled._chain_accel`).
     """
     nd = int(data["ndof"])
     flat, col, val = data["m_flat"], data["m_col"], data["m_val"]
@@ -81,10 +81,61 @@ def _chain(data):
     order = np.lexsort((q, col))
     n_basis = data["picks"].shape[1]
     ptr = np.searchsorted(col[order], np.arange(n_basis + 1))
-    as_int = lambda v: np.ascontiguousarray(v, dtype=np.int64)  # noqa: E731
-    return (data["lang"], data["qgen"], data["picks"], as_int(ptr), as_int(q[order]),
-            np.ascontiguousarray(val[order], dtype=float), as_int(low_i), as_int(low_j),
-            data["Kq"], data["Kt"], data["Fc"], data["Dq"], float(data["eps"]))
+    return dict(lang=data["lang"], qgen=data["qgen"], picks=data["picks"], m_ptr=ptr, m_row=q[order],
+                m_val=val[order], low_i=low_i, low_j=low_j, Kq=data["Kq"], Kt=data["Kt"], Fc=data["Fc"],
+                Dq=data["Dq"], eps=float(data["eps"]), n_joints=int(data["n_joints"]), ndof=nd)
+
+
+def pack(chain, reference, ctrl, slots):
+    """The kernels' packed arguments ``(fp, ip)`` of a chain, reference and controller.
+
+    Parameters
+    ----------
+    chain : dict
+        :func:`_chain` of the robot's ``dynamics_data()``.
+    reference : tuple
+        :meth:`SinusoidalReference.arrays`.
+    ctrl : tuple of ndarray
+        ``(Ak, Bk, Ck, Dk)``.
+    slots : sequence of str
+        The header's slot names in order (:data:`lmihinf.sim._compiled.HEADER_SLOTS`).
+
+    Returns
+    -------
+    fp : (nf,) float ndarray
+    ip : (ni,) int64 ndarray
+        The header (sizes and offsets, one per slot), then the integer parts.
+    """
+    nd, nj = chain["ndof"], chain["n_joints"]
+    off, joint, amp, omega, phase = reference
+    Ak = ctrl[0]
+    na, nq = chain["lang"].shape[0], chain["qgen"].size
+    deg, nb = chain["picks"].shape
+    n_low, ng = chain["low_i"].size, 2 * na + nq + 1
+    head = dict(ND=nd, NJ=nj, NA=na, NQ=nq, NB=nb, DEG=deg, NLOW=n_low, NREF=amp.size, NK=Ak.shape[0])
+
+    def lay_out(parts, start):
+        """Offsets of the named parts placed one after the other from ``start``; the end."""
+        for name, size in parts:
+            head[name] = start
+            start += size
+        return start
+
+    ints = [("I_QGEN", chain["qgen"]), ("I_PICKS", chain["picks"]), ("I_MPTR", chain["m_ptr"]),
+            ("I_MROW", chain["m_row"]), ("I_LOWI", chain["low_i"]), ("I_LOWJ", chain["low_j"]), ("I_RJ", joint)]
+    floats = [("F_LANG", chain["lang"]), ("F_MVAL", chain["m_val"]), ("F_KQ", chain["Kq"]), ("F_KT", chain["Kt"]),
+              ("F_FC", chain["Fc"]), ("F_DQ", chain["Dq"]), ("F_EPS", chain["eps"]), ("F_ROFF", off),
+              ("F_RAMP", amp), ("F_ROM", omega), ("F_RPH", phase)] + list(zip(("F_AK", "F_BK", "F_CK", "F_DK"), ctrl))
+    scratch = [("W_G", ng), ("W_GD", ng), ("W_BAS", nb), ("W_BASD", nb), ("W_MD", 2 * n_low), ("W_WQ", n_low),
+               ("W_SQ", nb), ("W_GG", ng), ("W_L", nd * nd), ("W_TAU", nj), ("W_TAU0", nj), ("W_TAUH", nj),
+               ("W_NOISE", nj), ("W_E", nj), ("W_DE", nj), ("W_THD", nj)]
+    lay_out([(name, np.size(v)) for name, v in ints], len(slots))
+    lay_out([(name, np.size(v)) for name, v in floats], 0)
+    head["W_SIZE"] = lay_out(scratch, 0)
+    ip = np.concatenate([np.array([head[name] for name in slots], np.int64)]
+                        + [np.ravel(v).astype(np.int64) for _, v in ints])
+    fp = np.concatenate([np.ravel(v).astype(float) for _, v in floats])
+    return fp, ip
 
 
 # compiled calls per simulation at most: the progress display's resolution (one call
@@ -114,14 +165,11 @@ def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_c
     comp = load()
     if comp is None:
         raise ImportError("numba is not importable")
-    data = robot.dynamics_data()
-    chain = _chain(data)
-    ref = _sinusoids(reference).arrays()
-    ndof, nj = int(data["ndof"]), int(data["n_joints"])
+    chain = _chain(robot.dynamics_data())
+    ndof, nj = chain["ndof"], chain["n_joints"]
     f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
-    ctrl = tuple(f(M) for M in ctrl)
-    args = dict(friction=bool(friction), chain=chain, ctrl=ctrl, continuous=bool(continuous), ref=ref,
-                coef=comp.ROS34PW2, rtol=float(rtol), atol=float(atol), max_state=float(max_state),
+    fp, ip = pack(chain, _sinusoids(reference).arrays(), tuple(f(M) for M in ctrl), comp.HEADER_SLOTS)
+    args = dict(friction=bool(friction), fp=fp, ip=ip, continuous=bool(continuous), coef=comp.ROS34PW2, rtol=float(rtol), atol=float(atol), max_state=float(max_state),
                 max_step=float(max_step), h0=float(h0), jac_age=int(jac_age))
     z0 = f(z0)
     X_out = np.zeros((t_grid.size, 2 * ndof))
