@@ -153,19 +153,21 @@ _FAST = {"contract", "reassoc", "nsz", "arcp"}
 __all__ = ["integrate", "ROS34PW2", "HEADER_SLOTS"]
 
 
+# Two compiled units: the closed-loop right-hand side (called from five places) and
+# integrate() with everything else inlined into it. numba optimizes and compiles every
+# compiled function's LLVM module to machine code, with its callees' code linked in, so a
+# kernel called from a kernel is optimized and compiled once more at every level above it
+# (the chain was compiled eight times over when each kernel was its own function);
+# numba-level inlining (``inline="always"``) of a kernel with a single call site costs
+# only its own typing and lowering there.
+_inline = njit(cache=True, fastmath=_FAST, inline="always")
 
-def _internal(signature):
-    """A kernel only integrate() calls, compiled for exactly ``signature``.
-
-    Without the Python and C entry points numba would otherwise generate, optimize and
-    compile for each of them; the explicit signature keeps numba from compiling one
-    specialization per literal argument (``oo=0`` and ``oo=nd`` were two copies of the
-    chain before).
-    """
-    return njit(signature, cache=True, fastmath=_FAST, no_cpython_wrapper=True, no_cfunc_wrapper=True)
-
-
+# the right-hand side: no Python or C entry point (numba would otherwise generate,
+# optimize and compile both), and one explicit signature (no specialization per literal
+# argument)
 _V, _M, _I = Array(float64, 1, "C"), Array(float64, 2, "C"), Array(int64, 1, "C")
+_rhs_kernel = njit(boolean(float64, _V, _V, _I, _V, boolean, boolean, int64, _V), cache=True, fastmath=_FAST,
+                   no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 # -- the packed arguments ----------------------------------------------------------------
 # The kernels take the chain, the reference and the controller as two flat arrays, ``fp``
@@ -237,7 +239,7 @@ OK, DIVERGED, STEP_UNDERFLOW = 0, 1, 2
 
 
 # -- chain dynamics ---------------------------------------------------------------------
-@_internal(void(_V, _V, _I, _V))
+@_inline
 def _monomials(x, fp, ip, w):
     """Monomials of the generators at c = x[:ND], their time derivatives along r = x[ND:2 ND].
 
@@ -277,7 +279,7 @@ def _monomials(x, fp, ip, w):
         w[obd + j] = pd
 
 
-@_internal(void(_V, int64, int64, _V, int64))
+@_inline
 def _cholesky_solve(w, oL, nd, b, ob):
     """Solve L L^T x = b[ob:ob + nd] in place, L the (nd, nd) factor at w[oL:] (row-major)."""
     for i in range(nd):
@@ -292,7 +294,7 @@ def _cholesky_solve(w, oL, nd, b, ob):
         b[ob + i] = s / w[oL + i * nd + i]
 
 
-@_internal(boolean(_V, int64, int64))
+@_inline
 def _cholesky(w, oL, nd):
     """Cholesky factor of the symmetric matrix whose lower triangle is at w[oL:], in place."""
     for j in range(nd):
@@ -310,7 +312,7 @@ def _cholesky(w, oL, nd):
     return True
 
 
-@_internal(boolean(_V, _V, _I, _V, int64, boolean, _V, int64))
+@_inline
 def _chain_accel(x, fp, ip, w, ot, friction, out, oo):
     """Accelerations of the chain at state x[:2 ND], torques w[ot:ot + NJ], into out[oo:oo + ND].
 
@@ -399,7 +401,7 @@ def _chain_accel(x, fp, ip, w, ot, friction, out, oo):
 
 
 # -- closed loop ----------------------------------------------------------------------
-@_internal(void(float64, _V, _I, _V, boolean))
+@_inline
 def _reference(t, fp, ip, w, derivative):
     """theta_d(t) into w[W_THD:] (and its derivative into w[W_DE:] if asked)."""
     nj, nref = ip[NJ], ip[NREF]
@@ -415,7 +417,7 @@ def _reference(t, fp, ip, w, derivative):
             w[ode + ch] += fp[oam + k] * fp[oom + k] * math.cos(arg)
 
 
-@_internal(void(_V, int64, int64, _V, int64, int64, _V, int64, int64, _V, int64, int64))
+@_inline
 def _affine(fp, om, on, x, ox, nx, e, oe, ne, out, oo, n_out):
     """``out = M x + N e`` (M, N row-major at fp[om:], fp[on:]): the controller's equations."""
     for i in range(n_out):
@@ -427,7 +429,7 @@ def _affine(fp, om, on, x, ox, nx, e, oe, ne, out, oo, n_out):
         out[oo + i] = s
 
 
-@_internal(void(_M, _M, int64, _V, _V, int64))
+@_inline
 def _record(X_out, tau_out, i_out, z, w, ot):
     """Write the robot state and the torque w[ot:] as output row ``i_out``."""
     for i in range(X_out.shape[1]):
@@ -436,13 +438,12 @@ def _record(X_out, tau_out, i_out, z, w, ot):
         tau_out[i_out, i] = w[ot + i]
 
 
-@_internal(void(float64, _V, _V, _I, _V, boolean, boolean))
-def _torque(t, z, fp, ip, w, continuous, derivative):
-    """w[W_TAU:] = Ck xk + Dk e for a continuous controller (e from z), the held torque otherwise."""
+@_inline
+def _torque(t, z, fp, ip, w, continuous, derivative, oh):
+    """w[W_TAU:] = Ck xk + Dk e for a continuous controller (e from z), else the torque held at w[oh:]."""
     nj, nd, nk = ip[NJ], ip[ND], ip[NK]
     otau = ip[W_TAU]
     if not continuous:
-        oh = ip[W_TAUH]
         for i in range(nj):
             w[otau + i] = w[oh + i]
         return
@@ -453,12 +454,16 @@ def _torque(t, z, fp, ip, w, continuous, derivative):
     _affine(fp, ip[F_CK], ip[F_DK], z, 2 * nd, nk, w, oe, nj, w, otau, nj)
 
 
-@_internal(boolean(float64, _V, _V, _I, _V, boolean, boolean, _V))
-def _rhs(t, z, fp, ip, w, friction, continuous, out):
-    """Closed-loop right-hand side F(t, z) into out; False if M lost definiteness."""
+@_rhs_kernel
+def _rhs(t, z, fp, ip, w, friction, continuous, oh, out):
+    """Closed-loop right-hand side F(t, z) into out; False if M lost definiteness.
+
+    A discrete controller's torque is the one held at ``w[oh:]``; the Jacobian's forward
+    differences also evaluate the robot at a fixed torque this way.
+    """
     nd, nj, nk = ip[ND], ip[NJ], ip[NK]
     nr = 2 * nd
-    _torque(t, z, fp, ip, w, continuous, False)
+    _torque(t, z, fp, ip, w, continuous, False, oh)
     ok = _chain_accel(z, fp, ip, w, ip[W_TAU], friction, out, nd)
     for i in range(nd):
         out[i] = z[nd + i]
@@ -467,7 +472,7 @@ def _rhs(t, z, fp, ip, w, friction, continuous, out):
     return ok
 
 
-@_internal(void(float64, _V, _V, _V, _I, _V, boolean, boolean, _M, _V, _M, _V, _V))
+@_inline
 def _jacobian(t, z, f0, fp, ip, w, friction, continuous, J, ft, ju, zp, fv):
     """Closed-loop Jacobian J (robot block by forward differences) and dF/dt (exact)."""
     nd, nj = ip[ND], ip[NJ]
@@ -476,9 +481,10 @@ def _jacobian(t, z, f0, fp, ip, w, friction, continuous, J, ft, ju, zp, fv):
     nk = ip[NK] if continuous else 0
     oak, obk, ock, odk = ip[F_AK], ip[F_BK], ip[F_CK], ip[F_DK]
     oL, otau, ot0, ode = ip[W_L], ip[W_TAU], ip[W_TAU0], ip[W_DE]
-    # base point: torque and Cholesky factor (for d acc / d tau = M^-1 [I; 0])
-    _torque(t, z, fp, ip, w, continuous, True)
-    _chain_accel(z, fp, ip, w, otau, friction, fv, 0)
+    # base point: torque and Cholesky factor (for d acc / d tau = M^-1 [I; 0]), and the
+    # reference's rate (for dF/dt)
+    _rhs(t, z, fp, ip, w, friction, continuous, ip[W_TAUH], fv)
+    _reference(t, fp, ip, w, True)
     for j in range(nj):
         for i in range(nd):
             fv[i] = 1.0 if i == j else 0.0
@@ -501,15 +507,15 @@ def _jacobian(t, z, f0, fp, ip, w, friction, continuous, J, ft, ju, zp, fv):
         ft[i] = 0.0
     # d acc / d x at fixed torque: forward differences of the compiled chain
     sq = math.sqrt(2.220446049250313e-16)
-    for i in range(nr):
+    for i in range(n):
         zp[i] = z[i]
     for j in range(nr):
         h = sq * max(1.0, abs(z[j]))
         zp[j] = z[j] + h
-        _chain_accel(zp, fp, ip, w, ot0, friction, fv, 0)
+        _rhs(t, zp, fp, ip, w, friction, False, ot0, fv)
         zp[j] = z[j]
         for i in range(nd):
-            J[nd + i, j] = (fv[i] - f0[nd + i]) / h
+            J[nd + i, j] = (fv[nd + i] - f0[nd + i]) / h
     # tau = Ck xk + Dk (theta_d - theta - n): d tau / d theta = -Dk
     for i in range(nd if continuous else 0):
         for j in range(nj):
@@ -541,7 +547,7 @@ def _jacobian(t, z, f0, fp, ip, w, friction, continuous, J, ft, ju, zp, fv):
 
 
 # -- dense LU -------------------------------------------------------------------------
-@_internal(boolean(_M, _I))
+@_inline
 def _lu(A, piv):
     """LU with partial pivoting in place; False if singular."""
     n = A.shape[0]
@@ -570,7 +576,7 @@ def _lu(A, piv):
     return True
 
 
-@_internal(void(_M, _I, _V))
+@_inline
 def _lu_solve(A, piv, b):
     n = A.shape[0]
     for k in range(n):
@@ -591,7 +597,7 @@ def _lu_solve(A, piv, b):
         b[i] = s / A[i, i]
 
 
-@_internal(void(_M, float64, int64, _M))
+@_inline
 def _reduced_matrix(J, hg, nd, R):
     """``R = I / hg - J22 - hg J21`` over the rates and controller states.
 
@@ -610,7 +616,7 @@ def _reduced_matrix(J, hg, nd, R):
             R[i, j] -= hg * J[nd + i, j]
 
 
-@_internal(void(_M, _I, _M, float64, int64, _V, _V))
+@_inline
 def _reduced_solve(R, piv, J, hg, nd, b, y):
     """Solve ``(I / hg - J) u = b`` in place in b, with R from :func:`_reduced_matrix`."""
     m = R.shape[0]
@@ -683,7 +689,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
     ft = np.empty(n)
     ju = np.empty((nd, nj))
     zp = np.empty(n)
-    fv = np.empty(nd)
+    fv = np.empty(n)
     f0 = np.empty(n)
     fs = np.empty(n)
     zs = np.empty(n)
@@ -714,7 +720,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
             for i in range(nk):
                 xk[i] = xn[i]
         t = a
-        f_ok = _rhs(t, z, fp, ip, w, friction, continuous, f0)
+        f_ok = _rhs(t, z, fp, ip, w, friction, continuous, oh, f0)
         counts[0] += 1
         # output at the segment start
         if i_out < seg_out_end[s] and abs(t_grid[i_out] - t) <= 1e-12 * max(1.0, t):
@@ -762,7 +768,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
                             for j in range(st):
                                 v += a_c[st, j] * U[j, i]
                             zs[i] = v
-                        if not _rhs(t + al_c[st] * hh, zs, fp, ip, w, friction, continuous, fs):
+                        if not _rhs(t + al_c[st] * hh, zs, fp, ip, w, friction, continuous, oh, fs):
                             good = False
                         counts[0] += 1
                     for i in range(n):
@@ -830,7 +836,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
             if not finite or big > max_state:
                 status = DIVERGED
                 break
-            f_ok = _rhs(t, z, fp, ip, w, friction, continuous, f0)
+            f_ok = _rhs(t, z, fp, ip, w, friction, continuous, oh, f0)
             counts[0] += 1
             age += 1
             if age >= jac_age:
