@@ -21,8 +21,8 @@ resident memory of that phase alone (plus the interpreter and imports, measured 
   ``lmihinf manipulator --out DIR`` runs) with empty caches (derived models and numba's
   code: both live under ``LMIHINF_CACHE_DIR``, see ``lmihinf.sim._jit_cache``) and,
   immediately after, with the caches it filled; each with its phases from the report's
-  ``times`` (``compile_wait`` is what the background compilation left on the critical
-  path). ``summary["job cold / warm"]`` is the ratio of issue 17's target (<= 1.25).
+  ``times`` (``compile_wait`` is how long the background simulation waited for the
+  background compilation; ``simulation`` overlaps the paper-weights design). ``summary["job cold / warm"]`` is the ratio of issue 17's target (<= 1.25).
 
 Writes ``results/manipulator.json``.
 
@@ -61,16 +61,13 @@ def _use_cache(cache_dir):
     os.environ.pop("NUMBA_CACHE_DIR", None)
 
 
-def phase_compile(cache_dir, sim_modes):
-    """Compile (empty cache) or load (filled cache) the simulator's kernels."""
+def phase_compile(cache_dir):
+    """Compile (empty cache) or load (filled cache) the simulator's kernels (of any robot)."""
     _use_cache(cache_dir)
-    from lmihinf.models import MacroMicroManipulator
-
-    robot = MacroMicroManipulator(n_modes=sim_modes)
     t0 = time.perf_counter()
     from lmihinf.sim import _compiled_setup
 
-    seconds = _compiled_setup.compile_kernels(robot)
+    seconds = _compiled_setup.compile_kernels()
     out = {"time": time.perf_counter() - t0, "compile_time": seconds}
     out["cache_files"] = sum(1 for p in (Path(cache_dir) / "numba").rglob("*") if p.is_file())
     return out
@@ -223,8 +220,8 @@ def main(argv=None):
             "derivation_warm": (phase_derivation, (cache, args.sim_modes)),
             "synthesis": (phase_synthesis, (cache,)),
             "crosscheck": (phase_crosscheck, (cache,)),
-            "compile_cold": (phase_compile, (cache, args.sim_modes)),
-            "compile_warm": (phase_compile, (cache, args.sim_modes)),
+            "compile_cold": (phase_compile, (cache,)),
+            "compile_warm": (phase_compile, (cache,)),
             "simulation": (phase_simulation, (cache, args.sim_modes, args.t_final, args.seed)),
             "job_cold": (phase_job, (job_cache, args.sim_modes, args.t_final, args.seed)),
             "job_warm": (phase_job, (job_cache, args.sim_modes, args.t_final, args.seed)),

@@ -118,7 +118,7 @@ def main():
                                          max_abs_q_error=float(np.abs(sim.q - ref.q).max()),
                                          wall_time=sim.stats["wall_time"]))
         print(json.dumps(accuracy, default=_plain), flush=True)
-    compile_ = _compile_runs(args.modes, args.compile_runs) if args.compile_runs > 0 else None
+    compile_ = _compile_runs(args.compile_runs) if args.compile_runs > 0 else None
     if compile_ is not None:
         print(json.dumps(compile_), flush=True)
     out = pathlib.Path(args.out)
@@ -129,7 +129,7 @@ def main():
                    + "\n", encoding="utf-8")
 
 
-def _compile_once(modes, cache):
+def _compile_once(cache):
     """Wall and CPU seconds of one child process compiling (or loading) the kernels."""
     import os
     import resource
@@ -139,10 +139,8 @@ def _compile_once(modes, cache):
     env = dict(os.environ, LMIHINF_CACHE_DIR=str(cache))
     env.pop("NUMBA_CACHE_DIR", None)
     code = (f"import sys; sys.path.insert(0, {str(pathlib.Path(__file__).resolve().parents[1])!r}); "
-            "import time; from lmihinf.models import MacroMicroManipulator; "
-            "from lmihinf.sim._compiled_setup import compile_kernels; "
-            f"r = MacroMicroManipulator(n_modes={int(modes)}); c0 = time.process_time(); "
-            "s = compile_kernels(r); print(s, time.process_time() - c0)")
+            "import time; from lmihinf.sim._compiled_setup import compile_kernels; c0 = time.process_time(); "
+            "s = compile_kernels(); print(s, time.process_time() - c0)")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
     wall, cpu = (float(v) for v in done.stdout.split()[-2:])
@@ -151,8 +149,11 @@ def _compile_once(modes, cache):
                 loadavg_1min=__import__("os").getloadavg()[0])
 
 
-def _compile_runs(modes, k):
-    """``k`` cold compiles (each on an empty cache) and one load from the filled cache."""
+def _compile_runs(k):
+    """``k`` cold compiles (each on an empty cache) and one load from the filled cache.
+
+    The kernels are those of every robot (their types do not depend on it; the warm-up
+    compiles them with a stand-in chain)."""
     import shutil
     import tempfile
 
@@ -160,11 +161,11 @@ def _compile_runs(modes, k):
     for _ in range(k):
         cache = pathlib.Path(tempfile.mkdtemp(prefix="lmihinf-compile-"))
         try:
-            cold.append(_compile_once(modes, cache))
-            warm = _compile_once(modes, cache)
+            cold.append(_compile_once(cache))
+            warm = _compile_once(cache)
         finally:
             shutil.rmtree(cache, ignore_errors=True)
-    return dict(modes=modes, cold=cold, warm_last=warm, cold_cpu_min_s=min(c["cpu_s"] for c in cold),
+    return dict(cold=cold, warm_last=warm, cold_cpu_min_s=min(c["cpu_s"] for c in cold),
                 cold_wall_min_s=min(c["wall_s"] for c in cold))
 
 

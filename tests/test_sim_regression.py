@@ -1,7 +1,8 @@
 """The simulator reproduces the trajectories recorded before its restructuring.
 
 ``tests/data/sim_reference.npz`` was written by ``tests/data/make_sim_reference.py`` on
-commit 97e759c (the segment-loop ``simulate`` of that time); the cases are the
+commit 97e759c (the segment-loop ``simulate`` of that time; its compiled cases re-recorded
+once after the independent check of ``tests/data/validate_sim_reference.py``); the cases are the
 manipulator (2 and 4 modes, friction, noise, the paper's scenario) under a fixed analytic
 controller, by the compiled integrator and by LSODA. The restructured code runs the same
 arithmetic, so the tolerances are round-off, not integration error: a changed step

@@ -37,28 +37,32 @@ def test_configure_respects_a_user_numba_cache_dir(monkeypatch, tmp_path):
 
 
 def test_warmup_fills_the_cache_the_simulation_then_loads(tmp_path):
-    """After the warm-up child, a fresh process finds every kernel in the cache (no
-    compilation: numba's cache_misses stay empty) -- so the job's simulation does not
-    compile on the critical path. With the CI's warm cache this takes a few seconds."""
+    """After the warm-up child (which compiles with a stand-in chain), a fresh process
+    simulating the manipulator finds every kernel in the cache (no compilation: numba's
+    cache_misses stay empty) -- so the job's simulation does not compile on the critical
+    path. With the CI's warm cache this takes a few seconds."""
     pytest.importorskip("numba")
     from lmihinf.models import MacroMicroManipulator
 
-    MacroMicroManipulator(n_modes=2)  # the child builds the model from the model cache
-    w = Warmup(2)
+    MacroMicroManipulator(n_modes=2)  # the fresh process builds the model from the model cache
+    w = Warmup()
     buf = __import__("io").StringIO()
     out = w.wait(Progress(stream=buf))
     assert out["status"] == "ok", out
-    code = ("from lmihinf.models import MacroMicroManipulator\n"
-            "from lmihinf.sim import _compiled_setup\n"
-            "_compiled_setup.compile_kernels(MacroMicroManipulator(n_modes=2))\n"
+    code = ("import numpy as np\n"
+            "from lmihinf.models import MacroMicroManipulator\n"
+            "from lmihinf.sim import simulate\n"
+            "K = (-np.eye(1), np.zeros((1, 3)), np.zeros((3, 1)), 10.0 * np.eye(3))\n"
+            "sim = simulate(MacroMicroManipulator(n_modes=2), K, t_final=0.05, method='compiled')\n"
             "from lmihinf.sim import _compiled\n"
-            "print(sum(_compiled.integrate.stats.cache_misses.values()),"
-            " sum(_compiled.integrate.stats.cache_hits.values()))\n")
+            "kernels = (_compiled.integrate, _compiled._rhs)\n"
+            "print(sum(sum(k.stats.cache_misses.values()) for k in kernels),"
+            " sum(sum(k.stats.cache_hits.values()) for k in kernels))\n")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ),
                          timeout=600)
     assert res.returncode == 0, res.stderr
     misses, hits = map(int, res.stdout.split())
-    assert misses == 0 and hits >= 1
+    assert misses == 0 and hits >= 2
 
 
 def test_warmup_without_numba_is_skipped(monkeypatch):
@@ -66,7 +70,7 @@ def test_warmup_without_numba_is_skipped(monkeypatch):
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "numba" else real(name, *a))
-    w = Warmup(2)
+    w = Warmup()
     assert w.proc is None
     out = w.wait()
     assert out["status"] == "skipped" and "numba" in out["reason"]
@@ -114,5 +118,5 @@ def test_warmup_child_imports_this_lmihinf_not_one_in_the_cwd(tmp_path, monkeypa
     decoy.mkdir()
     (decoy / "__init__.py").write_text("raise ImportError('the decoy lmihinf of the current directory')\n")
     monkeypatch.chdir(tmp_path)
-    out = Warmup(2).wait()
+    out = Warmup().wait()
     assert out["status"] == "ok", out

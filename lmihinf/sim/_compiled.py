@@ -633,7 +633,7 @@ def _reduced_solve(R, piv, J, hg, nd, b, y):
 
 
 # -- the integration ------------------------------------------------------------------
-@njit(cache=True, fastmath=_FAST)
+@njit(cache=True, fastmath=_FAST, nogil=True)
 def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_end, t_grid, fp, ip, coef, friction,
               continuous, rtol, atol, max_state, max_step, h0, jac_age, X_out, tau_out, counts):
     """Integrate the closed loop over all segments ``[bounds[s], bounds[s + 1]]``.

@@ -36,7 +36,8 @@ def load():
     if "lmihinf.sim._compiled" not in __import__("sys").modules:
         _jit_cache.configure()
     try:
-        return importlib.import_module("lmihinf.sim._compiled")
+        with _jit_cache.compiling():  # the right-hand side compiles on import (explicit signature)
+            return importlib.import_module("lmihinf.sim._compiled")
     except ImportError:
         return None
 
@@ -207,27 +208,37 @@ def _first_call(comp, z0, xk0, bounds0, t0_grid, ndof, nj, args):
     (no segment) triggers it without integrating anything.
     """
     t0 = time.perf_counter()
-    comp.integrate(z0.copy(), xk0.copy(), np.zeros(nj), bounds0, np.zeros((0, nj)), np.zeros(0, np.bool_),
-                   np.zeros(0, np.int64), t0_grid, X_out=np.zeros((1, 2 * ndof)), tau_out=np.zeros((1, nj)),
-                   counts=np.zeros(6, np.int64), **args)
+    with _jit_cache.compiling():
+        comp.integrate(z0.copy(), xk0.copy(), np.zeros(nj), bounds0, np.zeros((0, nj)), np.zeros(0, np.bool_),
+                       np.zeros(0, np.int64), t0_grid, X_out=np.zeros((1, 2 * ndof)), tau_out=np.zeros((1, nj)),
+                       counts=np.zeros(6, np.int64), **args)
     return time.perf_counter() - t0
 
 
-def compile_kernels(robot):
-    """Compile (or load) the kernels for ``robot``'s chain; the seconds it took.
+class _StandIn:
+    """The smallest chain (one joint, one monomial): what the warm-up compiles with."""
 
-    Used by the warm-up process (:mod:`lmihinf.sim._warmup`): the argument types are
-    those of :func:`run` for any controller, reference, noise and output grid (array
-    sizes do not enter numba's signatures), so this fills numba's disk cache for the
-    simulation that follows.
+    n_joints, n_modes = 1, 0
+
+    @staticmethod
+    def dynamics_data():
+        one_int = np.zeros(1, np.int64)
+        return dict(lang=np.zeros((0, 1)), qgen=np.zeros(0, np.int64), picks=np.zeros((1, 1), np.int64),
+                    m_flat=one_int, m_col=one_int, m_val=np.ones(1), Kq=np.zeros((0, 0)), Kt=np.zeros(1),
+                    Fc=np.zeros(1), Dq=np.zeros(0), eps=1e-3, n_joints=1, ndof=1)
+
+
+def compile_kernels():
+    """Compile (or load) the kernels; the seconds it took.
+
+    Used by the warm-up process (:mod:`lmihinf.sim._warmup`): numba's signatures hold the
+    arguments' types, not their sizes or values, and :func:`run` passes the same types for
+    every chain, controller, reference, noise and output grid, so a one-joint stand-in
+    chain (no model to derive or load) fills numba's disk cache for any simulation.
     """
-    nj = int(robot.n_joints)
-    ndof = nj + int(robot.n_modes)
-    zero = np.zeros((1, 1))
-    ctrl = (zero, np.zeros((1, nj)), np.zeros((nj, 1)), np.zeros((nj, nj)))
-    X, tau, info = run(robot, PAPER_REFERENCE, z0=np.zeros(2 * ndof + 1), xk0=np.zeros(1), ctrl=ctrl,
-                       continuous=True, bounds=np.array([0.0]), seg_noise=np.zeros((0, nj)),
-                       seg_ctrl_sample=np.zeros(0, bool), seg_out_end=np.zeros(0, np.int64),
-                       t_grid=np.array([0.0]), friction=True, rtol=1e-5, atol=1e-7, max_state=1e3,
-                       max_step=np.inf, h0=1e-3, jac_age=30)
+    one = np.ones((1, 1))
+    X, tau, info = run(_StandIn(), SinusoidalReference((0.0,)), z0=np.zeros(3), xk0=np.zeros(1),
+                       ctrl=(one, one, one, one), continuous=True, bounds=np.array([0.0]), seg_noise=np.zeros((0, 1)),
+                       seg_ctrl_sample=np.zeros(0, bool), seg_out_end=np.zeros(0, np.int64), t_grid=np.array([0.0]),
+                       friction=True, rtol=1e-5, atol=1e-7, max_state=1e3, max_step=np.inf, h0=1e-3, jac_age=30)
     return info["compile_time"]

@@ -1,4 +1,4 @@
-"""Where numba keeps the compiled simulator: a user cache directory, never the install.
+"""Where numba keeps the compiled simulator (a user cache directory, never the install), and how it compiles it.
 
 numba's default (``cache=True``) writes the compiled code next to the source file, i.e.
 into ``site-packages``, and falls back to a per-user directory only when that is not
@@ -17,15 +17,23 @@ both and must run before :mod:`lmihinf.sim._compiled` is imported; the environme
 variable is inherited by the warm-up process (:mod:`lmihinf.sim._warmup`). Within the
 directory numba keys its files by the source path and modification time, so several
 installs share it without clashing.
+
+:func:`compiling` is the scope in which the simulator's kernels are compiled: without
+LLVM's loop vectorizer. Its loops run over a few to a few dozen entries, and the
+vectorized copy of each (with its run-time alias checks and remainder loop) more than
+doubled the code LLVM optimized and compiled: paired cold compiles on the loaded machine
+gave 7.7 s of LLVM time for ``integrate`` instead of 19.8 s, and the simulation was no
+slower (``benchmarks/results/sim_speed.json``, ``compile``).
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["cache_dir", "configure"]
+__all__ = ["cache_dir", "configure", "compiling"]
 
 
 def cache_dir():
@@ -55,3 +63,21 @@ def configure():
     if numba is not None and getattr(numba, "config", None) is not None:
         numba.config.CACHE_DIR = path  # numba imported before us: its config read the old environment
     return path
+
+
+@contextmanager
+def compiling():
+    """numba compiles without LLVM's loop vectorizer inside this scope (imports numba).
+
+    numba reads ``config.LOOP_VECTORIZE`` whenever it builds an LLVM pass pipeline, so the
+    switch holds for what is compiled inside the scope only; the compiled code and numba's
+    cache do not record it (a cached kernel loads the same either way).
+    """
+    from numba.core import config
+
+    old = config.LOOP_VECTORIZE
+    config.LOOP_VECTORIZE = False
+    try:
+        yield
+    finally:
+        config.LOOP_VECTORIZE = old

@@ -5,12 +5,13 @@ The first run after an install would otherwise spend its first ~20 s compiling
 The main job starts :class:`Warmup` before its designs; the child process compiles
 :mod:`lmihinf.sim._compiled` (:func:`lmihinf.sim._compiled_setup.compile_kernels`) on
 the other core and writes the code to the cache of :mod:`lmihinf.sim._jit_cache`; the
-simulation then loads it in a fraction of a second. With a warm cache the child only
-loads it and exits. A child that fails costs nothing but its time: the simulation
-compiles in the main process then (with a progress line).
+simulation then loads it in a fraction of a second. The kernels' types do not depend on
+the robot, so the child compiles with a stand-in chain and neither derives nor loads a
+model. With a warm cache the child only loads it and exits. A child that fails costs
+nothing but its time: the simulation compiles in the main process then (with a progress
+line).
 
-The child runs :func:`main` with ``N_MODES`` (``python -m lmihinf.sim._warmup N_MODES``
-does the same by hand).
+The child runs :func:`main` (``python -m lmihinf.sim._warmup`` does the same by hand).
 """
 
 from __future__ import annotations
@@ -28,18 +29,9 @@ __all__ = ["Warmup"]
 
 
 class Warmup:
-    """A background process compiling the kernels for a robot with ``n_modes`` modes.
+    """A background process compiling the simulator's kernels into numba's disk cache."""
 
-    Parameters
-    ----------
-    n_modes : int
-        Assumed modes of the simulated manipulator. The child builds the model from the
-        model cache or derives it (the cache is written atomically: the job's own
-        derivation of the same model, concurrent or later, is safe and then a cache hit).
-    """
-
-    def __init__(self, n_modes):
-        self.n_modes = int(n_modes)
+    def __init__(self):
         self._t0 = time.perf_counter()
         self.proc = None
         self.reason = None
@@ -53,7 +45,7 @@ class Warmup:
         here = str(Path(__file__).resolve().parents[2])
         code = f"import sys; sys.path.insert(0, {here!r}); from lmihinf.sim._warmup import main; sys.exit(main())"
         try:
-            self.proc = subprocess.Popen([sys.executable, "-c", code, str(self.n_modes)], env=env,
+            self.proc = subprocess.Popen([sys.executable, "-c", code], env=env,
                                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         except OSError as exc:
             self.reason = f"could not start the warm-up process: {exc}"
@@ -87,13 +79,10 @@ class Warmup:
         return out
 
 
-def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    from lmihinf.models import MacroMicroManipulator
-
+def main():
     from ._compiled_setup import compile_kernels
 
-    seconds = compile_kernels(MacroMicroManipulator(n_modes=int(argv[0])))
+    seconds = compile_kernels()
     print(f"{seconds:.3f}")
     return 0
 

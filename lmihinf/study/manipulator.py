@@ -9,10 +9,12 @@ is a thin wrapper around it.
 
 Every phase is timed and reported on the progress line in one place (:class:`_Pipeline`);
 ``report["times"]`` has one entry per phase that ran. The compiled simulator's kernels are
-compiled by a background process (:class:`lmihinf.sim._warmup.Warmup`) started right after
-the simulation model is derived, so that on a first run the compilation overlaps the
-designs; the ``compile_wait`` phase is what remains of it on the critical path (~0 on a
-warm cache).
+compiled by a background process (:class:`lmihinf.sim._warmup.Warmup`) started at the
+job's start, so that on a first run the compilation overlaps the designs. Each
+simulation runs in a background thread (:mod:`lmihinf.study._sim_worker`) from the moment
+its controller is designed, so the default job's simulation overlaps the paper-weights
+design; ``compile_wait`` is how long that thread waited for the compilation (~0 on a warm
+cache) and ``simulation`` its own wall time.
 """
 
 from __future__ import annotations
@@ -265,24 +267,29 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     gamma_msg = lambda d: f"gamma = {float(d.result.gamma):.6g}"  # noqa: E731
 
     if simulate:
-        # compiles the simulator on the other core while the designs run; the child
-        # derives the simulation model (into the model cache) if it is not there yet
-        job.warmup = Warmup(sim_modes)
+        # compiles the simulator on the other core while the designs run
+        job.warmup = Warmup()
     job.robot_d = pipe.run("derivation_design_model", "deriving the 2-mode design model", lambda: manipulator_model(2))
     if simulate or sim_modes != 2:
         # before the designs: each controller is checked against the robot with all the
         # simulated modes (and backed off when it destabilizes it, design.spillover_backoff)
         job.robot_s = pipe.run("derivation_simulation_model", f"deriving the {sim_modes}-mode simulation model",
                                lambda: manipulator_model(sim_modes))
+    # each simulation starts in the background as soon as its controller is designed
+    sims = _Simulations(job, pipe.progress) if simulate else None
     check = job.robot_s if sim_modes != 2 else None
     job.designs["default"] = pipe.run(
         "design_default", f"designing with the default weights ({both})",
         lambda: design(job.weights, method=method, robot=job.robot_d, crosscheck=crosscheck, robot_check=check),
         gamma_msg)
+    if sims:
+        sims.submit_ready()
     job.designs["paper_weights"] = pipe.run(
         "design_paper_weights", f"designing with the paper's unit weights ({both})",
         lambda: design(PAPER_WEIGHTS, method=method, robot=job.robot_d, crosscheck=crosscheck, robot_check=check),
         gamma_msg)
+    if sims:
+        sims.submit_ready()
     if sample_time is not None:
         job.designs["sampled"] = pipe.run(
             "design_sampled", f"designing the sampled controller (Ts = {sample_time:g} s)",
@@ -292,20 +299,11 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
         job.damped = pipe.run("design_damped", "designing with the pole region (LMI, H-infinity channel)",
                               lambda: _damped(job), _damped_message)
     pipe.run("save_designs", "", lambda: _save_designs(job))
-    if simulate:
-        pipe.run("compile_wait", "", lambda: job.warmup.wait(pipe.progress))
-        runs = [("simulation", job.simulated_K, f"{sim_modes} modes, continuous "
-                 + ("damped controller" if job.damped else "controller"))]
-        if sample_time is not None:
-            runs.append(("simulation_sampled", job.designs["sampled"].result.K,
-                         f"discrete controller, Ts = {sample_time:g} s"))
-        for key, K, what in runs:
-            label = f"simulating {t_final:g} s ({what})"
-            job.sims[key] = pipe.run(
-                key, label, lambda K=K, label=label: simulate_job(job.robot_s, K, t_final=t_final, seed=seed,
-                                                                 progress=pipe.progress, label=label),
-                _sim_message, own_progress=True)
-            np.savez(job.out / f"{key}.npz", **job.sims[key].to_arrays())
+    if sims:
+        sims.submit_ready()
+        job.sims = sims.collect(pipe.times)
+        for key, sim in job.sims.items():
+            np.savez(job.out / f"{key}.npz", **sim.to_arrays())
             job.files.append(f"{key}.npz")
     if figures and _no_matplotlib(job):
         figures = False
@@ -317,6 +315,51 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     write_json(job.out / "report.json", report)
     (job.out / "report.md").write_text(render_markdown(report), encoding="utf-8")
     return report
+
+
+class _Simulations:
+    """The job's simulations, each submitted to a :class:`SimulationWorker` once its controller exists."""
+
+    def __init__(self, job, progress):
+        from ._sim_worker import SimulationWorker
+
+        self.job, self.progress = job, progress
+        self.worker = SimulationWorker(job.warmup)
+        self.submitted = set()
+
+    def _ready(self):
+        """``(key, K, what)`` of every run whose controller is designed, in the report's order."""
+        job = self.job
+        runs = []
+        if job.region_requested:
+            simulated = job.damped is not None
+        else:
+            simulated = ("paper_weights" if job.paper_weights else "default") in job.designs
+        if simulated:
+            runs.append(("simulation", job.simulated_K,
+                         f"{job.sim_modes} modes, continuous " + ("damped controller" if job.damped else "controller")))
+        if job.sample_time is not None and "sampled" in job.designs:
+            runs.append(("simulation_sampled", job.designs["sampled"].result.K,
+                         f"discrete controller, Ts = {job.sample_time:g} s"))
+        return runs
+
+    def submit_ready(self):
+        job = self.job
+        for key, K, what in self._ready():
+            if key in self.submitted:
+                continue
+            self.submitted.add(key)
+            label = f"simulating {job.t_final:g} s ({what})"
+            self.worker.submit(key, label, lambda progress, K=K, label=label: simulate_job(
+                job.robot_s, K, t_final=job.t_final, seed=job.seed, progress=progress, label=label))
+
+    def collect(self, times):
+        """The simulations (``{key: SimulationResult}``); their wall times and the compile wait into ``times``."""
+        sims = self.worker.collect(self.progress, _sim_message)
+        wait = self.worker.compile_wait
+        times["compile_wait"] = wait["seconds"] if wait else 0.0
+        times.update(self.worker.times)
+        return {key: sims[key] for key in ("simulation", "simulation_sampled") if key in sims}
 
 
 def _damped(job):

@@ -3,6 +3,14 @@
 Provenance: run once on git commit 97e759c (before the Scenario / Integrator
 restructuring of issue 17) with ``python tests/data/make_sim_reference.py``; the
 restructured simulator must reproduce these trajectories (tests/test_sim_regression.py).
+The compiled cases were re-recorded once since, by ``validate_sim_reference.py --write``
+on branch h17-speed: compiling the kernels without LLVM's loop vectorizer
+(``lmihinf.sim._jit_cache.compiling``) changes the order of a few sums, which moved the
+step sequences (9563 -> 9390 steps in ``compiled_cont_4``) and the trajectories by
+integration error (up to 4.8e-6 rad); against LSODA at rtol 1e-10 the new trajectories
+are as accurate as the recorded ones (``sim_reference_validation.json``: theta errors
+7.7e-5 against 7.9e-5, 7.0e-5 against 6.8e-5, 1.0e-4 against 1.0e-4 rad). The LSODA
+cases are those of 97e759c.
 The cases are the manipulator itself (2 and 4 assumed modes, friction, the paper's
 references and initial state, band-limited noise) under a fixed analytic filtered-PD
 controller (``test_sim.pd_controller``, continuous and Tustin-discretized at 0.05 s), so
