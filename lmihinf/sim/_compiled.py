@@ -2,35 +2,41 @@ r"""Compiled (numba) closed-loop simulation: chain dynamics and a Rosenbrock-W i
 
 This module needs numba (a dependency of lmihinf); :mod:`lmihinf.sim._compiled_setup`
 imports it only when the compiled path is chosen, so the package also works without numba
-(``simulate`` then falls back to LSODA). Every kernel is ``@njit(cache=True,
+(``simulate`` then falls back to LSODA). The kernels are ``njit(cache=True,
 fastmath=_FAST)``: the first call in a fresh environment compiles (``compile_cold`` of
 ``benchmarks/results/manipulator.json``), later processes load the compiled code from
 numba's cache in the user cache directory (:mod:`lmihinf.sim._jit_cache`;
 ``compile_warm``); ``simulate`` reports this as ``stats["compile_time"]``, inside
 ``stats["wall_time"]``. The main job compiles in a background process while it designs
-(:mod:`lmihinf.sim._warmup`). Where the compile time goes (numba's per-pass timers and a
-profile of one cold compile, issue 17): about half in LLVM -- the optimization and machine
-code of every kernel, and again of each caller's module, which links its callees'
-code (``integrate``'s holds all of them) -- about a quarter in numba's inlining of the
-``inline="always"`` kernels (a deep copy of the callee's IR at every call site), the rest
-in numba's typing and lowering. Two changes cut the code numba and LLVM process: the
-Jacobian calls one compiled copy of the chain (:func:`_accel`) instead of inlining it at
-two call sites (its inlining and lowering passes took a third of the time before), and
-the kernels only ``integrate`` calls get no Python or C entry point (``_internal``); on
-the loaded shared machine, paired cold compiles put the gain at 0-20 %, inside the noise
-(the current cold compile: ``benchmarks/results/sim_speed.json``, ``compile``; the
-simulation's arithmetic is that of the regression cases to round-off). What did not pay:
-``NUMBA_OPT`` 1 or 2 changed the cold compile by less than the machine's noise, and 0
-makes the kernels uncacheable (numba: "dynamic globals") and the simulation 15 times
-slower (numba's cache index does not include the optimization level: a cache filled at
-one level is loaded at any); calling the small kernels (monomials, Cholesky, reference,
-torque) instead of inlining them saved little and slowed the right-hand side. The
-kernels the right-hand side evaluates per call (monomials, Cholesky, reference, torque,
-the chain itself) are inlined into it: a call between numba functions passes every
-array as a struct with reference counting, and inlining took the closed-loop
-right-hand side from 2.03 to 1.55 us (same process, alternating runs); inlining the
-right-hand side and the linear solves too gained another 7 % but cost 10 s more compile
-time.
+(:mod:`lmihinf.sim._warmup`).
+
+Compile time (issue 17; numba's per-pass timers, ``NUMBA_LLVM_PASS_TIMINGS`` and its
+compile events on cold compiles): it went into numba's handling of the arguments and
+into LLVM compiling the same code many times over. What cut it, in paired cold compiles
+on the loaded machine (the current figures: ``benchmarks/results/sim_speed.json``,
+``compile``):
+
+* flat arguments: the chain, reference and controller are two arrays ``fp``, ``ip``
+  (offsets in a header, :data:`HEADER_SLOTS`) and all scratch one array ``w``, instead of
+  tuples of up to 13 arrays, each of which numba passed, typed and lowered field by field
+  at every call (CPU seconds of a cold compile 34 -> 16 at the same load);
+* explicit signatures for the called kernels: numba had compiled one specialization per
+  literal argument (two copies of the chain);
+* no slice assignment (``a[:] = b`` compiles numba's shape-mismatch error path, string
+  formatting included: 2.7 s);
+* two compiled units only, the right-hand side :func:`_rhs` and :func:`integrate`, every
+  other kernel inlined into its single caller (``inline="always"``): numba optimizes and
+  compiles each compiled function's LLVM module, its callees' code linked in, to machine
+  code, so a kernel called from a kernel was compiled again at every level above it;
+* no loop vectorization (:func:`lmihinf.sim._jit_cache.compiling`): the loops are a few
+  to a few dozen entries long, and their vectorized copies more than doubled the code
+  (LLVM time of ``integrate`` 19.8 -> 7.7 s), the simulation no slower.
+
+What did not pay: ``NUMBA_OPT`` 1 or 2 changed the cold compile by less than the
+machine's noise, and 0 makes the kernels uncacheable (numba: "dynamic globals") and the
+simulation 15 times slower; the SLP vectorizer off changed nothing measurable; a Jacobian
+every 15, 60 or 120 accepted steps instead of 30 took more right-hand sides (10 s
+simulated: 336 929, 336 167, 364 217 against 324 148).
 
 Dynamics
 --------
@@ -81,7 +87,7 @@ The coefficients ``a, c, m, mhat`` are derived at import from the published
 reference derivative through ``Dk`` and ``Bk``). ``J`` is exact in the controller
 (``Ak, Bk, Ck, Dk`` and ``dtau/dtheta = -Dk``) and in ``d acc / d tau = M^-1 [I; 0]``
 (from the Cholesky factor), and takes ``d acc / dx`` by forward differences of the
-compiled chain (``2 ndof`` evaluations). It is recomputed at every segment start (the
+compiled chain (``2 ndof`` evaluations of the right-hand side at the base torque). It is recomputed at every segment start (the
 right-hand side jumps there), after ``jac_age`` accepted steps and from the second
 consecutive rejection of a step on. Because ``dc/dt = r`` exactly, the position block of
 ``W`` is eliminated and only a system of order ``n - ndof`` (13 for the default loop
@@ -157,9 +163,9 @@ __all__ = ["integrate", "ROS34PW2", "HEADER_SLOTS"]
 # integrate() with everything else inlined into it. numba optimizes and compiles every
 # compiled function's LLVM module to machine code, with its callees' code linked in, so a
 # kernel called from a kernel is optimized and compiled once more at every level above it
-# (the chain was compiled eight times over when each kernel was its own function);
-# numba-level inlining (``inline="always"``) of a kernel with a single call site costs
-# only its own typing and lowering there.
+# (the chain's code went through LLVM eight times when each kernel was its own
+# function); numba-level inlining (``inline="always"``) costs a kernel's typing and
+# lowering at each call site only -- the chain and the Jacobian have one each.
 _inline = njit(cache=True, fastmath=_FAST, inline="always")
 
 # the right-hand side: no Python or C entry point (numba would otherwise generate,
@@ -175,8 +181,7 @@ _rhs_kernel = njit(boolean(float64, _V, _V, _I, _V, boolean, boolean, int64, _V)
 # ``ip`` begins with a header: the sizes, then the offset of each part in ``ip``, ``fp``
 # or ``w`` (:func:`lmihinf.sim._compiled_setup.pack` lays them out). Why flat: numba
 # passes a tuple of arrays between its functions as every field of every array (13
-# arrays for the chain alone) and unboxes, types and lowers each one; that argument
-# traffic was most of the compile time and a third of a right-hand side's run time.
+# arrays for the chain alone) and types and lowers each one (see the module docstring).
 HEADER_SLOTS = (
     # sizes: degrees of freedom, joints, relative angles, modal generators, monomials,
     # monomial degree, lower-triangle nonzeros of M, reference terms, controller order
