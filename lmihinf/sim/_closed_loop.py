@@ -32,8 +32,8 @@ The per-step cost of Python (~50 us per right-hand side all-in, of which the cha
 compiled right-hand side costs ~1.5 us. Measured on the default job (4 modes, default
 controller, noise seed 0; ``benchmarks/sim_speed.py``, the methods in one run on the
 shared 2-core machine, ``benchmarks/results/sim_speed.json``): at rtol 1e-5, atol 1e-7,
-100 s simulated in 12.1 s of integration plus 0.28 s loading numba's cache (about 20 s of
-JIT compilation the first time) against 1.08 s per simulated second for LSODA (8.8x);
+100 s simulated in 12.1 s of integration plus 0.28 s loading numba's cache (the JIT compilation the
+first time: ``compile`` of that file) against 1.08 s per simulated second for LSODA (8.8x);
 1.02e6 accepted steps, 4.8e6 right-hand sides; at the main job's rtol 3e-5, atol 3e-7
 (:data:`lmihinf.job.SIM_RTOL`), 8.2 s and 7.5e5 steps. On the first 5 s
 its error against a rtol-1e-10 LSODA solution is 8.3e-6 rad (theta) and 5.8e-7 (q) at

@@ -1,6 +1,6 @@
 """Compile the simulator's kernels in a background process, into numba's disk cache.
 
-The first run after an install would otherwise spend its first ~20 s compiling
+The first run after an install would otherwise spend its first seconds compiling
 (``benchmarks/results/sim_speed.json``, ``compile_time``) before the simulation starts.
 The main job starts :class:`Warmup` before its designs; the child process compiles
 :mod:`lmihinf.sim._compiled` (:func:`lmihinf.sim._compiled_setup.compile_kernels`) on
