@@ -150,7 +150,9 @@ import math
 
 import numpy as np
 from numba import njit
-from numba.types import Array, boolean, float64, int64, void
+from numba.types import Array, boolean, float64, int64
+
+from . import _jit_cache
 
 # LLVM may contract to FMAs and reassociate (measured 8 % less wall time on the default
 # job); not "nnan"/"ninf": the divergence test needs math.isfinite to see NaN and inf
@@ -170,10 +172,16 @@ _inline = njit(cache=True, fastmath=_FAST, inline="always")
 
 # the right-hand side: no Python or C entry point (numba would otherwise generate,
 # optimize and compile both), and one explicit signature (no specialization per literal
-# argument)
+# argument); with it numba compiles when the decorator is applied, so that happens in
+# the compile scope (below, wherever this module is imported); integrate() compiles at
+# its first call, which lmihinf.sim._compiled_setup makes in the same scope
 _V, _M, _I = Array(float64, 1, "C"), Array(float64, 2, "C"), Array(int64, 1, "C")
-_rhs_kernel = njit(boolean(float64, _V, _V, _I, _V, boolean, boolean, int64, _V), cache=True, fastmath=_FAST,
-                   no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
+
+def _rhs_kernel(fn):
+    with _jit_cache.compiling():
+        return njit(boolean(float64, _V, _V, _I, _V, boolean, boolean, int64, _V), cache=True, fastmath=_FAST,
+                    no_cpython_wrapper=True, no_cfunc_wrapper=True)(fn)
 
 # -- the packed arguments ----------------------------------------------------------------
 # The kernels take the chain, the reference and the controller as two flat arrays, ``fp``

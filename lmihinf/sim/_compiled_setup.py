@@ -36,8 +36,7 @@ def load():
     if "lmihinf.sim._compiled" not in __import__("sys").modules:
         _jit_cache.configure()
     try:
-        with _jit_cache.compiling():  # the right-hand side compiles on import (explicit signature)
-            return importlib.import_module("lmihinf.sim._compiled")
+        return importlib.import_module("lmihinf.sim._compiled")
     except ImportError:
         return None
 
