@@ -451,8 +451,25 @@ def _pbh_failures(A, B, dt, scale, settings):
     return np.asarray(lam[sel][bad], complex)
 
 
+def _snapped(modes, A, scale):
+    """Each staircase mode replaced by the nearest eigenvalue of A when within 1e-5 of
+    it (relative to ``|mode| + scale``): the staircase decides *which* modes are
+    uncontrollable, but its reduced block carries the round-off of every rank decision
+    before it (a hidden mode 1.5 reported as 1.5000049 behind a similarity of condition
+    7e3, tests/test_analysis.py), while eig(A) is backward stable for the data."""
+    if not modes.size or not A.size:
+        return modes
+    lam = np.linalg.eigvals(A)
+    out = modes.astype(complex)
+    for i, m in enumerate(out):
+        j = int(np.argmin(np.abs(lam - m)))
+        if abs(lam[j] - m) <= 1e-5 * (abs(m) + scale):
+            out[i] = lam[j]
+    return out
+
+
 def _mode_item(key, name, meaning, A, B, dt, scale, settings, what, good):
-    modes_unc = uncontrollable_modes(A, B, settings.rank_rtol)
+    modes_unc = _snapped(uncontrollable_modes(A, B, settings.rank_rtol), A, scale)
     bad = modes_unc[_on_or_beyond_boundary(modes_unc, dt, scale, settings)] if modes_unc.size else modes_unc
     extra = [x for x in _pbh_failures(A, B, dt, scale, settings)
              if not bad.size or np.min(np.abs(bad - x)) > 1e-6 * (scale + abs(x))]

@@ -3,7 +3,7 @@
 import control
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import example, given, settings as hsettings, strategies as st
 
 import lmihinf
 from lmihinf import DEFAULT_SETTINGS, GeneralizedPlant, examples
@@ -459,6 +459,8 @@ def test_hinfnorm_on_badly_scaled_systems_against_30_digit_evaluation():
 @hsettings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1), n=st.integers(1, 7), lam=st.floats(0.05, 20.0),
        dual=st.booleans())
+# found by hypothesis: a similarity of condition 7e3; the staircase alone reported 1.5000049
+@example(seed=47658, n=6, lam=1.5, dual=True)
 def test_hidden_uncontrollable_unstable_mode_is_found(seed, n, lam, dual):
     """An unstable mode lam decoupled from u (or y), hidden by a random similarity."""
     rng = np.random.default_rng(seed)
