@@ -9,7 +9,6 @@ prepare (:mod:`._prepare`) -> gamma-optimal SDP (:mod:`._gamma_opt`) -> controll
 from __future__ import annotations
 
 import functools
-
 import warnings
 
 from .. import _stats
