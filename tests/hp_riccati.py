@@ -135,7 +135,7 @@ def hp_feasible(plant, gamma, dps=50):
         A, B1, B2, C1, C2, D11, D12, D21 = _blocks(*(plant[k] for k in (
             "A", "B1", "B2", "C1", "C2", "D11", "D12", "D21")), plant.get("dt", 0.0))
         g = mp.mpf(gamma)
-        n, nw, nz, nu, ny = A.rows, B1.cols, C1.rows, B2.cols, C2.rows
+        n, nw, nz = A.rows, B1.cols, C1.rows
         tol = mp.mpf(10) ** (-dps // 2)
         if not (g > _norm2(_perp(D12, "left") * D11) and g > _norm2(D11 * _perp(D21, "right"))):
             return False
