@@ -198,10 +198,13 @@ def explicit_controller(prep, gopt, gamma_design, attempt, settings, stats):
                    iterations=0, build=0.0, solve=0.0, gamma=gamma_design, margin=min(cm.values()))
         what = "the scaled gamma-optimal certificates"
         bad = [k for k in ("R", "S") if not cm[f"center_{k}"] > 0]
-        if len(bad) == 1:
+        if len(bad) == 1 and prep.regular:
             # One scaled certificate strictly feasible, the other not (the solver's
             # inaccuracy on its LMI): center only the other -- the half-size SDP of
-            # solve_center(keep=...) -- rather than both in the next attempt.
+            # solve_center(keep=...) -- rather than both in the next attempt. Regular
+            # plants only: on singular ones the verified norm is the reported optimum,
+            # and the full center gave the better controller (COMPleib TF1: 0.2464919
+            # against 0.2465266, benchmarks/results/lmi_vs_plain.json before and after).
             keep = ("S", S) if bad == ["R"] else ("R", R)
             R, S, cm = _center(b, prep.dt, gopt, gamma_design, settings, rec, keep)
             what = f"the scaled gamma-optimal {keep[0]} with the center of {bad[0]}"
