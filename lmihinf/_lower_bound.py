@@ -43,8 +43,8 @@ import numpy as np
 __all__ = ["parrott_lower_bound"]
 
 _EPS = np.finfo(float).eps
-_GRID = 60             # logarithmic points across the poles' frequency range
-_REFINE = 24           # points of the finer grid around the best one
+_GRID = 30             # logarithmic points across the poles' frequency range
+_REFINE = 16           # points of the finer grid around the best one
 
 
 def _norm2(M):
