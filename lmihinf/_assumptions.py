@@ -427,8 +427,9 @@ class AssumptionReport:
         return "\n".join(rows)
 
 
-def _pbh_failures(A, B, dt, scale, settings):
-    """Unstable or marginal eigenvalues of A where ``[A - lam I, B]`` loses rank (PBH).
+def _pbh_failures(A, B, lam, W, dt, scale, settings):
+    """Unstable or marginal eigenvalues of A where ``[A - lam I, B]`` loses rank (PBH);
+    ``lam, W`` the eigenvalues and left eigenvectors of A.
 
     The staircase's decision rests on a chain of couplings and loses accuracy when the
     controllable part itself is weakly controllable; the PBH test at a simple eigenvalue
@@ -437,10 +438,8 @@ def _pbh_failures(A, B, dt, scale, settings):
     ``[A - lam I, B]`` from above: all eigenvalues from one eigendecomposition, O(n^3),
     instead of one SVD of the n x (n + m) matrix per eigenvalue (O(n^4)).
     """
-    n = A.shape[0]
-    if not n:
+    if not lam.size:
         return np.zeros(0, complex)
-    lam, W = sla.eig(A, left=True, right=False)
     sel = _on_or_beyond_boundary(lam, dt, scale, settings)
     if not np.any(sel):
         return np.zeros(0, complex)
@@ -451,15 +450,14 @@ def _pbh_failures(A, B, dt, scale, settings):
     return np.asarray(lam[sel][bad], complex)
 
 
-def _snapped(modes, A, scale):
-    """Each staircase mode replaced by the nearest eigenvalue of A when within 1e-5 of
+def _snapped(modes, lam, scale):
+    """Each staircase mode replaced by the nearest eigenvalue ``lam`` of A when within 1e-5 of
     it (relative to ``|mode| + scale``): the staircase decides *which* modes are
     uncontrollable, but its reduced block carries the round-off of every rank decision
     before it (a hidden mode 1.5 reported as 1.5000049 behind a similarity of condition
     7e3, tests/test_analysis.py), while eig(A) is backward stable for the data."""
-    if not modes.size or not A.size:
+    if not modes.size or not lam.size:
         return modes
-    lam = np.linalg.eigvals(A)
     out = modes.astype(complex)
     for i, m in enumerate(out):
         j = int(np.argmin(np.abs(lam - m)))
@@ -469,9 +467,11 @@ def _snapped(modes, A, scale):
 
 
 def _mode_item(key, name, meaning, A, B, dt, scale, settings, what, good):
-    modes_unc = _snapped(uncontrollable_modes(A, B, settings.rank_rtol), A, scale)
+    # one eigendecomposition for the PBH test and the reported values
+    lam, W = sla.eig(A, left=True, right=False) if A.shape[0] else (np.zeros(0, complex), None)
+    modes_unc = _snapped(uncontrollable_modes(A, B, settings.rank_rtol), lam, scale)
     bad = modes_unc[_on_or_beyond_boundary(modes_unc, dt, scale, settings)] if modes_unc.size else modes_unc
-    extra = [x for x in _pbh_failures(A, B, dt, scale, settings)
+    extra = [x for x in _pbh_failures(A, B, lam, W, dt, scale, settings)
              if not bad.size or np.min(np.abs(bad - x)) > 1e-6 * (scale + abs(x))]
     if extra:
         bad = np.concatenate([bad, np.array(extra, complex)])
