@@ -9,7 +9,8 @@ r"""``sigma_max`` of a transfer matrix at a point, accurate for the data as give
   similarity: a Schur or Hessenberg form is exact only up to ``eps ||A||``, which moves a
   lightly damped pole by more than its damping on an ill-conditioned realization), then
   iterative refinement with residuals ``B - (p I - A) x`` computed in twice the working
-  precision (error-free products and sums, Ogita, Rump and Oishi 2005), the solution
+  precision (products split error-free into a few BLAS matrix products, Ozaki et al.
+  2012, and error-free sums, Ogita, Rump and Oishi 2005), the solution
   kept as an unevaluated sum ``x_hi + x_lo``, and ``C x + D`` summed the same way. The
   refinement contracts the error by ``cond(p I - A) eps`` per step, so the value is
   accurate to a few ulps while ``cond(p I - A) < 1e14``: on a badly conditioned
@@ -27,6 +28,10 @@ References
 ----------
 T. Ogita, S. M. Rump and S. Oishi, "Accurate sum and dot product", SIAM J. Sci. Comput.
 26(6), 1955-1988, 2005. doi:10.1137/030601818
+
+K. Ozaki, T. Ogita, S. Oishi and S. M. Rump, "Error-free transformations of matrix
+multiplication by using fast routines of matrix multiplication and its applications",
+Numer. Algorithms 59(1), 95-118, 2012. doi:10.1007/s11075-011-9478-1
 
 N. J. Higham, Accuracy and Stability of Numerical Algorithms, 2nd ed., SIAM, 2002,
 ch. 12 (iterative refinement with residuals in extra precision).
@@ -46,11 +51,10 @@ __all__ = ["Response"]
 _EPS = np.finfo(float).eps
 _SPLIT = 134217729.0  # 2^27 + 1 (Dekker's splitting constant for binary64)
 _MAX_REFINE = 6
-# The refined solve of a batch forms products of shape (points, n, 2 m, n); a batch is
-# split so that they stay below this many elements (a 128-state closed loop with 18
-# inputs took 1.7 s for 20 points in one batch against 1.0 s point by point, while the
-# textbook closed loops, a few hundred elements a point, are fastest in one batch)
-_BATCH_ELEMENTS = 2 ** 18
+# The refined solve of a batch factors (points, n, n) complex matrices; a batch is split
+# so that its temporaries stay below this many elements a batch (the residual products
+# are matrix products, see _dot2: no (points, n, 2 m, n) temporaries any more)
+_BATCH_ELEMENTS = 2 ** 20
 # the screen's triangular solves are batched (as LU factorizations, O(n^3) a point) up to
 # this order, and done point by point (O(n^2)) beyond: at n = 128 the batched LU took 3x
 # the time of the triangular solves, at n = 8 the loop 5x that of the batch
@@ -79,43 +83,78 @@ def _two_prod(a, b):
     return p, al * bl - (((p - ah * bh) - al * bh) - ah * bl)
 
 
-def _sum2(T, E):
-    """Sum of the terms ``T`` along axis 1 in twice the precision; ``E`` extra small terms.
+def _sum2(T, err):
+    """Sum of the terms ``T`` along axis 0 in twice the precision, plus ``err``.
 
-    Pairwise error-free additions; the rounding errors (and ``E``) are summed in plain
-    double, which gives a result as accurate as if computed in twice the precision.
+    Pairwise error-free additions; the rounding errors (and ``err``, small terms) are
+    summed in plain double, which gives a result as accurate as if computed in twice the
+    precision.
     """
-    err = E.sum(axis=1)
-    while T.shape[1] > 1:
-        if T.shape[1] % 2:
-            T = np.concatenate([T, np.zeros_like(T[:, :1])], axis=1)
-        T, e = _two_sum(T[:, 0::2], T[:, 1::2])
-        err = err + e.sum(axis=1)
-    return T[:, 0] + err
+    while T.shape[0] > 1:
+        if T.shape[0] % 2:
+            T = np.concatenate([T, np.zeros_like(T[:1])])
+        T, e = _two_sum(T[0::2], T[1::2])
+        err = err + e.sum(axis=0)
+    return T[0] + err
 
 
-def _dot2(M, X, terms=(), errs=(), Msplit=None):
+def _slices(M, axis, n_sum, count):
+    """Ozaki's error-free splitting of ``M`` along ``axis``: ``count`` slices and a remainder.
+
+    Each slice holds ``53 - rho`` leading bits of what is left of ``M``, relative to the
+    largest magnitude along ``axis`` (a row of a left factor, a column of a right one), with
+    ``rho = ceil((53 + log2 n_sum) / 2)``: a product of two slices summed over ``n_sum``
+    terms is then exact in double precision, whatever the order of the sum (BLAS). The
+    slices and the remainder add up to ``M`` exactly. Returns the stack
+    ``[M_1, ..., M_count, rem]`` (shape ``(count + 1,) + M.shape``).
+    """
+    rho = int(np.ceil((53 + np.log2(max(n_sum, 1))) / 2))
+    out = np.empty((count + 1,) + M.shape)
+    R = M
+    for i in range(count):
+        _, e = np.frexp(np.max(np.abs(R), axis=axis, keepdims=True))  # 2^e > max |R|
+        sigma = np.ldexp(1.0, np.minimum(e + rho, 1023))
+        out[i] = (R + sigma) - sigma
+        R = R - out[i]
+    out[count] = R
+    return out
+
+
+_SLICES = 3  # slices of each factor before the remainders (below 2^-69 of the scale)
+
+
+def _dot2(M, X, terms=(), errs=(), Mslices=None):
     """``M X + sum(terms) + sum(errs)`` in twice the precision, one rounding at the end.
 
     ``M`` (r, n) real, ``X`` (k, n, c) real (k right-hand sides batched); ``terms`` and
     ``errs`` are (k, r, c) arrays added exactly (``errs`` are the small rounding errors of
-    error-free products); ``Msplit`` is ``_split(M)`` if precomputed. Returns (k, r, c).
+    error-free products); ``Mslices`` is ``_slices(M, 1, n, _SLICES)`` if precomputed.
+    Returns (k, r, c).
+
+    The product is split error-free (Ozaki, Ogita, Oishi and Rump 2012): ``M`` by rows and
+    ``X`` by columns into slices whose pairwise products are exact in double; all the
+    products of slices and remainders come from one BLAS matrix product for all ``k``
+    points. The exact ones are summed error-free -- summing the smaller ones in plain
+    double would lose ``2^-2beta`` of ``max|row| max|column|``, not of the componentwise
+    scale ``|M| |X|`` that matters when the entries span decades (tests/test_freqresp.py)
+    -- and those with a remainder (below ``2^-69`` of the scale) in plain double. The
+    result's error is within a few units of ``eps^2 |M| |X|``, componentwise. The
+    elementwise products it replaces formed ``(k, r, c, n)`` temporaries
+    (benchmarks/results/hinfnorm_speed.json, the large closed loops).
     """
-    r = M.shape[0]
+    r, n = M.shape
     k, _, c = X.shape
-    Mh, Ml = _split(M) if Msplit is None else Msplit
-    Xh, Xl = _split(X)
-    # products indexed (k, r, c, n): the summation axis last
-    a, ah, al = M[None, :, None, :], Mh[None, :, None, :], Ml[None, :, None, :]
-    Xt, Xht, Xlt = (Y.transpose(0, 2, 1)[:, None, :, :] for Y in (X, Xh, Xl))
-    P = a * Xt
-    E = al * Xlt - (((P - ah * Xht) - al * Xht) - ah * Xlt)
-    if terms:
-        P = np.concatenate([P, np.stack(terms, axis=-1)], axis=-1)
-    if errs:
-        E = np.concatenate([E, np.stack(errs, axis=-1)], axis=-1)
-    out = _sum2(P.reshape(k * r * c, P.shape[-1]), E.reshape(k * r * c, E.shape[-1]))
-    return out.reshape(k, r, c)
+    s = _SLICES
+    Ms = _slices(M, 1, n, s) if Mslices is None else Mslices
+    Xs = _slices(X, 1, n, s)                                   # (s + 1, k, n, c)
+    P = Ms.reshape((s + 1) * r, n) @ Xs.transpose(2, 0, 1, 3).reshape(n, (s + 1) * k * c)
+    P = P.reshape(s + 1, r, s + 1, k, c).transpose(0, 2, 3, 1, 4)  # (i, j, k, r, c)
+    big = np.concatenate([P[:s, :s].reshape(s * s, k, r, c), np.stack(terms)]) if terms else \
+        P[:s, :s].reshape(s * s, k, r, c)
+    small = P[s].sum(axis=0) + P[:s, s].sum(axis=0)
+    for E in errs:
+        small = small + E
+    return _sum2(big, small)
 
 
 def _sigma_max(G):
@@ -150,7 +189,8 @@ class Response:
         self.n = n
         self._modal = None
         self._schur = None
-        self._Asplit, self._Csplit = _split(A), _split(C)
+        self._Aslices = _slices(A, 1, n, _SLICES) if n else None
+        self._Cslices = _slices(C, 1, n, _SLICES) if n else None
         if n == 0:
             self.poles = np.zeros(0, complex)
             return
@@ -185,7 +225,7 @@ class Response:
             # side by side: p x = pr [xr, xi] + pi [-xi, xr]; the products are error-free
             P1, E1 = _two_prod(-pr[act], X)
             P2, E2 = _two_prod(-pi[act], np.concatenate([-xh.imag, xh.real], axis=2))
-            R = _dot2(A, X, (B0[act], P1, P2), (E1, E2), self._Asplit)
+            R = _dot2(A, X, (B0[act], P1, P2), (E1, E2), self._Aslices)
             r = R[:, :, :m] + 1j * R[:, :, m:] - Ma @ xl
             d = np.linalg.solve(Ma, r)
             xl = xl + d
@@ -209,7 +249,7 @@ class Response:
 
         A point where ``p I - A`` is singular in floating point (on a pole) gets ``inf``."""
         C, D = self.C, self.D
-        per = max(1, _BATCH_ELEMENTS // max(1, self.n * self.n * 2 * D.shape[1]))
+        per = max(1, _BATCH_ELEMENTS // max(1, self.n * (self.n + 2 * D.shape[1])))
         if P.size > per:   # in chunks whose temporaries stay small
             return np.concatenate([self._refined_many(P[i:i + per]) for i in range(0, P.size, per)])
         try:
@@ -222,7 +262,7 @@ class Response:
         X = np.concatenate([x_hi.real, x_hi.imag], axis=2)
         lo = C[None] @ np.concatenate([x_lo.real, x_lo.imag], axis=2)
         D0 = np.broadcast_to(np.hstack([D, np.zeros_like(D)]), (k,) + lo.shape[1:])
-        Y = _dot2(C, X, (D0, lo), (), self._Csplit)
+        Y = _dot2(C, X, (D0, lo), (), self._Cslices)
         return Y[:, :, :m] + 1j * Y[:, :, m:]
 
     def exact_many(self, points, below=None, every=False):
