@@ -180,6 +180,76 @@ def test_regions_discrete_random_plant(k):
     assert r.objectives["region"]["ok"] and r.passed
 
 
+def _paper_plant():
+    from lmihinf.job import DEFAULT_WEIGHTS, _robot
+    from lmihinf.models import paper_plant
+
+    return paper_plant(_robot(2), weights=DEFAULT_WEIGHTS)
+
+
+def test_region_design_on_the_paper_plant_is_one_sdp_and_verified():
+    """benchmarks/mixed.py's design: the controller of one SDP, every objective checked
+    here by the closed loop's own norm and eigenvalues against the plain set definitions
+    (damping >= 0.1, |p| < 2000), the level bracketed by the Riccati optimum."""
+    P = _paper_plant()
+    ref = lmihinf.hinfsyn(P, method="riccati").gamma_opt
+    r = mixed_syn(P, hinf=(None, None), region=R.Sector(0.1) & R.Disk(0.0, 2e3))
+    sdps = [s["phase"] for s in r.stats["solves"] if s.get("iterations") is not None]
+    assert sdps == ["strict"], r.stats["solves"]
+    h = r.objectives["hinf"]
+    np.testing.assert_allclose(h["bound_opt"], ref, rtol=1e-6)
+    gamma = lmihinf.hinfnorm(P.lft(r.K))[0]
+    np.testing.assert_allclose(gamma, h["value"], rtol=1e-9)
+    assert ref * (1 - 1e-9) <= gamma <= h["bound"] * (1 + 1e-7)
+    # the quality of the design before the one-SDP path: 17.5951 (benchmarks/results/mixed.json at 22a487d)
+    assert gamma <= 17.5951 * (1 + 1e-4)
+    p = _poles(r)
+    assert np.all(-p.real / np.abs(p) >= 0.1) and np.all(np.abs(p) < 2e3), p
+    assert r.passed and not r.stats["notes"]
+
+
+def test_riccati_certificates_are_those_of_the_elimination_sdp():
+    """R = gamma X_inf^-1, S = gamma Y_inf^-1 (the normalization of the region design),
+    against the elimination SDP's certificates at the optimum (an independent solve)."""
+    from lmihinf import riccati
+    from lmihinf.lmi._gamma_opt import gamma_optimal
+    from lmihinf.lmi._prepare import prepare
+
+    P = _paper_plant()
+    settings = lmihinf.DEFAULT_SETTINGS
+    gopt = gamma_optimal(prepare(P, settings), settings, dict(solves=[]))
+    gamma, X, Y = riccati.optimum_certificates(P, settings)
+    # the gamma-iteration's bracket is closed to riccati_gamma_atol; gamma_opt is the dual bound here
+    np.testing.assert_allclose(gamma, gopt.gamma_opt, rtol=1e-5)
+    for M, ref in ((gamma * np.linalg.inv(X), gopt.R), (gamma * np.linalg.inv(Y), gopt.S)):
+        assert np.linalg.norm(M - ref) <= 1e-2 * np.linalg.norm(ref)
+    with pytest.raises(DimensionError, match="continuous"):
+        riccati.optimum_certificates(P.sample(0.01), settings)
+
+
+def test_region_design_falls_back_when_the_strict_sdp_has_no_point(monkeypatch):
+    """A strict margin no point has (every LMI 10 inside a normalization of trace 1e3 n):
+    the controller comes from the optimum and most-interior-point SDPs, still verified;
+    the one-SDP design is as good (its verified norm) and certifies about as much (its
+    bound; lmi/_tuning.py, STRICT_MARGIN)."""
+    import lmihinf.lmi._mixed as mixed
+
+    region, inside = CONTINUOUS[1]
+    P = examples.random_plant(3, 2, 1, 2, 1, rng=11)
+    one = mixed_syn(P, hinf=(None, None), region=region)
+    monkeypatch.setattr(mixed, "STRICT_MARGIN", 10.0)
+    r = mixed_syn(P, hinf=(None, None), region=region)
+    phases = [s["phase"] for s in r.stats["solves"]]
+    assert "strict" in phases and "optimum" in phases and "margin" in phases
+    assert [s["phase"] for s in one.stats["solves"]][-1] == "strict"
+    for res in (one, r):
+        h = res.objectives["hinf"]
+        assert inside(_poles(res)) and res.passed
+        assert lmihinf.hinfnorm(P.lft(res.K))[0] <= h["bound"] * (1 + 1e-7)
+    a, b = one.objectives["hinf"], r.objectives["hinf"]
+    assert a["value"] <= b["value"] * (1 + 5e-4) and a["bound"] <= b["bound"] * 1.03
+
+
 def test_infeasible_region_names_the_region():
     # a stable mode at s = -1 that no controller moves (uncontrollable and unobservable)
     P0 = examples.random_plant(2, 1, 1, 1, 1, rng=3)

@@ -43,14 +43,23 @@ relative to the optimum's ``X, Y``), and verified independently
 (:func:`lmihinf.hinfnorm`, :func:`lmihinf.h2norm`, the closed-loop eigenvalues against
 the region's ``f_D``).
 
+With an H-infinity channel and no H2 channel (the pole-placement designs) one SDP
+replaces that pair: the strict optimum, ``minimize alpha g`` with every LMI at least
+``_tuning.STRICT_MARGIN`` inside, relative to the normalization by the channel's
+certificates at its optimum without the region (:func:`_engine_start`); its point is
+strictly feasible by construction, and the controller from it is verified the same way.
+Only when that SDP has no usable point or its controller fails verification does the
+optimum and most-interior-point pair follow (:func:`_strict_design`).
+
 Cost. Each channel enters the LMIs reduced to the directions that reach the loop
 (:mod:`lmihinf.lmi._channel`: an orthogonal congruence, exact), which shrinks the
 bounded-real block of the wide weighted plants, and with it Clarabel's KKT
-factorization. With an H-infinity channel and no H2 channel the optimum SDP starts
-from the coordinates and normalization of the H-infinity engine's gamma-optimal
-certificates (:func:`_engine_start`) and is re-scaled only when it did not end
-``optimal``; otherwise from the initial scaling, with ``Settings.lmi_rescale_passes``
-re-scaled passes.
+factorization. With an H-infinity channel and no H2 channel the SDPs start from the
+coordinates and normalization of that channel's certificates at its unconstrained
+optimum: on continuous regular plants from the Riccati solutions of the gamma-iteration
+(no SDP), else from the H-infinity engine's gamma-optimal stage; the optimum SDP is
+re-scaled only when it did not end ``optimal``. Otherwise the optimum SDP starts from
+the initial scaling, with ``Settings.lmi_rescale_passes`` re-scaled passes.
 
 Engine pieces used (stable building blocks of :mod:`lmihinf.lmi`): ``initial_scaling``
 and ``certificate_scaling`` (``_scaling``), ``prepare`` and ``gamma_optimal`` (the
@@ -87,7 +96,7 @@ from ._reconstruct import loop_shift, reconstruct
 from ._region_lmi import closed_loop_terms, region_lmis
 from ._scaling import certificate_scaling, initial_scaling
 from ._solve import solve
-from ._tuning import MARGIN_EPS
+from ._tuning import MARGIN_EPS, STRICT_MARGIN
 
 __all__ = ["mixed_syn", "MixedResult"]
 
@@ -111,9 +120,11 @@ class MixedResult:
     closed_loop : control.StateSpace
         ``F_l(P, K)``, all channels.
     objectives : dict
-        ``"hinf"``: ``bound_opt`` (the SDP's optimal gamma), ``bound`` (the gamma
-        certified by the LMI at the controller), ``value`` (``hinfnorm`` of the channel's
-        closed loop), ``ok``; ``"h2"`` likewise with ``h2norm``; ``"region"``: ``name``,
+        ``"hinf"``: ``bound_opt`` (the SDP's optimal gamma; from the strict optimum,
+        see the module notes, the channel's H-infinity optimum without the region,
+        which no controller meeting the region beats), ``bound`` (the gamma certified
+        by the LMI at the controller), ``value`` (``hinfnorm`` of the channel's closed
+        loop), ``ok``; ``"h2"`` likewise with ``h2norm``; ``"region"``: ``name``,
         ``worst_pole``, ``value`` (``max lambda_max f_D`` over the poles, < 0 inside),
         ``ok``. Only the requested ones.
     verification : Verification
@@ -315,10 +326,21 @@ def _congruence(E, layout, Tc):
     return T @ E @ T.T
 
 
-def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None, rho=None, chordal=False):
-    """level None: minimize alpha g + beta trace Q. Else max margin t with the objective <= level.
+def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, margin=None, weights=None, rho=None,
+         chordal=False):
+    """One SDP of the mixed LMIs, in one of three forms.
 
-    ``chordal``: Clarabel's chordal decomposition (ignored with an H2 channel)."""
+    * the optimum (``level`` and ``margin`` None): minimize ``alpha g + beta trace Q``;
+    * the most interior point (``level``): maximize the margin ``t`` with the objective
+      at most ``level``;
+    * the strict optimum (``margin``): minimize the objective with every LMI at least
+      ``margin`` inside.
+
+    The last two measure margins relative to the normalization ``weights`` and bound the
+    normalized unknowns (``rho``), and are solved at the looser ``MARGIN_EPS``: their
+    point need only be strictly feasible, every objective is verified afterwards.
+    ``chordal``: Clarabel's chordal decomposition (ignored with an H2 channel).
+    """
     t0 = time.perf_counter()
     n = bs["A"].shape[0]
     weights = weights or (np.eye(n), np.eye(n))
@@ -330,9 +352,10 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None,
         nq = channels["h2"]["C1"].shape[0]
         v["q"] = cp.Variable((nq, nq), symmetric=True)
     lmis, eqs = _lmis(bs, dt, channels, region_blocks, v)
-    t = cp.Variable() if level is not None else 0.0
+    normalized = level is not None or margin is not None
+    t = cp.Variable() if level is not None else margin if margin is not None else 0.0
     sym = lambda E: 0.5 * (E + E.T)  # noqa: E731
-    if level is not None:
+    if normalized:
         # the margin relative to the normalization: the congruence diag(Lr^-1, Ls^-1) on
         # each [[Y, I], [I, X]]-sized block (as the engine's change of variables, see
         # lmi/_change_of_variables.py)
@@ -356,24 +379,23 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, weights=None,
             cons.append(cp.trace(v["q"]) <= spec["h2_max"] ** 2 * gf ** 2 / sc.alpha)
     if spec["dk_max"]:
         cons.append(cp.sigma_max(np.diag(sc.du) @ v["Dh"] @ np.diag(1.0 / sc.dy)) <= spec["dk_max"])
-    if level is None:
-        prob = cp.Problem(cp.Minimize(J) if not isinstance(J, int) else cp.Minimize(0), cons)
-    else:
-        if not isinstance(J, int):
-            cons.append(J <= level)
+    if normalized:   # a bounded feasible set: the margin problem has a maximizer
         ctrl = cp.hstack([cp.vec(v[k], order="F") for k in ("At", "Bt", "Ct")]
                          + ([cp.vec(v["Dh"], order="F")] if dk_free else []))
-        cons += [cp.trace(v["Xt"]) + cp.trace(v["Yt"]) <= rho, cp.norm(ctrl, 2) <= 10.0 * rho, t <= 1.0]
-        prob = cp.Problem(cp.Maximize(t), cons)
-    # The margin problem is solved at the controller steps' looser tolerance: its point
-    # need only be strictly feasible, and every objective is verified afterwards.
-    info = solve(prob, settings if level is None else settings.replace(lmi_eps=MARGIN_EPS),
+        cons += [cp.trace(v["Xt"]) + cp.trace(v["Yt"]) <= rho, cp.norm(ctrl, 2) <= 10.0 * rho]
+    if level is not None:
+        if not isinstance(J, int):
+            cons.append(J <= level)
+        prob = cp.Problem(cp.Maximize(t), cons + [t <= 1.0])
+    else:
+        prob = cp.Problem(cp.Minimize(J) if not isinstance(J, int) else cp.Minimize(0), cons)
+    info = solve(prob, settings.replace(lmi_eps=MARGIN_EPS) if normalized else settings,
                  build_time=time.perf_counter() - t0, chordal=chordal and spec["h2"] is None)
     if v["Xt"].value is None:
         return None, info
     val = lambda e: np.asarray(e.value, float)  # noqa: E731
     out = dict(X=sym(val(v["X"])), Y=sym(val(v["Y"])), Ahat=val(v["Ah"]), Bhat=val(v["Bh"]), Chat=val(v["Ch"]),
-               Dhat=val(v["Dh"]), g=float(v["g"].value), t=float(t.value) if level is not None else 0.0,
+               Dhat=val(v["Dh"]), g=float(v["g"].value), t=float(t.value) if level is not None else float(t),
                J=float(J.value) if not isinstance(J, int) else 0.0,
                trQ=float(np.trace(val(v["q"]))) if v["q"] is not None else 0.0)
     return out, info
@@ -492,7 +514,11 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     reg = spec["region"]
     stats = dict(method="lmi_mixed", solves=[])
     start = _engine_start(P, spec, settings, stats) if spec["hinf"] is not None and spec["h2"] is None else None
-    sc, weights = start if start is not None else (initial_scaling(P.blocks, P.dt), None)
+    if start is not None:
+        done = _strict_design(P, spec, *start, settings, stats, t_start)
+        if done is not None:
+            return done
+    sc, weights = start[:2] if start is not None else (initial_scaling(P.blocks, P.dt), None)
     bs = sc.apply(P.blocks)
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
     vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, weights=weights)   # the optimum (an infimum)
@@ -531,27 +557,104 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
 
 
 def _engine_start(P, spec, settings, stats):
-    """``(scaling, weights)`` for the optimum SDP from the H-infinity engine's certificates.
+    """``(scaling, weights, gamma_opt)`` for the SDPs from the unconstrained H-infinity optimum.
 
-    The engine's gamma-optimal stage (:func:`lmihinf.lmi._gamma_opt.gamma_optimal`, its
-    solves recorded in ``stats``) on the H-infinity channel gives certificates ``R, S``
-    of the unconstrained problem at its optimum; :func:`certificate_scaling` of them
-    balances the states and brings the level near 1, and their Cholesky factors
-    normalize the unknowns (``Y`` is like ``g R``, ``X`` like ``S / g`` in the ``-I, -g I``
-    form, ``g = gamma^2``). None when the stage has no iterate (the optimum SDP then
+    Certificates ``R, S`` of the H-infinity channel at its optimum without the region
+    (Gahinet-Apkarian form, the user's units): on a continuous regular plant from the
+    Riccati method's gamma-iteration (:func:`_riccati_certificates`, no SDP), else from
+    the engine's gamma-optimal stage (:func:`lmihinf.lmi._gamma_opt.gamma_optimal`).
+    :func:`certificate_scaling` of them balances the states and brings the level near 1,
+    and their square-root factors normalize the unknowns (``Y`` is like ``g R``, ``X``
+    like ``S / g`` in the ``-I, -g I`` form, ``g = gamma^2``). ``gamma_opt`` is that
+    optimum (user's units): no controller meeting the region does better. The solves
+    are recorded in ``stats``. None when neither gives certificates (the optimum SDP then
     starts from the initial scaling).
     """
     from ._gamma_opt import gamma_optimal
     from ._prepare import prepare
 
-    gopt = gamma_optimal(prepare(_subplant(P, *spec["hinf"]), settings), settings, stats)
-    if gopt is None:
-        return None
-    gamma = gopt.gamma_opt * gopt.scaling.gamma_factor
-    more = certificate_scaling(gopt.Rw, gopt.Sw, gamma, P.nu, P.ny)
+    prep = prepare(_subplant(P, *spec["hinf"]), settings)
+    got = _riccati_certificates(prep, settings, stats) if P.dt == 0 and prep.regular else None
+    if got is not None:
+        gamma_opt, R, S = got
+        base = prep.scaling
+        Rw, Sw = base.certificate_to(R, "R"), base.certificate_to(S, "S")
+    else:
+        gopt = gamma_optimal(prep, settings, stats)
+        if gopt is None:
+            return None
+        gamma_opt, base, Rw, Sw = gopt.gamma_opt, gopt.scaling, gopt.Rw, gopt.Sw
+    gamma = gamma_opt * base.gamma_factor
+    more = certificate_scaling(Rw, Sw, gamma, P.nu, P.ny)
     gamma *= more.gamma_factor
-    R, S = more.certificate_to(gopt.Rw, "R"), more.certificate_to(gopt.Sw, "S")
-    return gopt.scaling.then(more), _weights(S / gamma, R * gamma)
+    R, S = more.certificate_to(Rw, "R"), more.certificate_to(Sw, "S")
+    return base.then(more), _weights(S / gamma, R * gamma), float(gamma_opt)
+
+
+def _riccati_certificates(prep, settings, stats):
+    """``(gamma_opt, R, S)`` from the Riccati method, or None.
+
+    At the gamma-iteration's best level the elimination LMI's certificates are
+    ``R = gamma X_inf^{-1}``, ``S = gamma Y_inf^{-1}`` (the correspondence of the two
+    characterizations at the same level; checked against the elimination SDP's R, S in
+    tests/test_mixed.py). None when the method refuses the plant, or when ``X_inf`` or
+    ``Y_inf`` is singular to ``Settings.rank_rtol`` (states that do not reach z, or that
+    w does not reach: no finite R or S; floored inverses normalized the SDPs so badly that
+    Clarabel failed on a random plant of 4 states). Measured: the gamma-iteration costs a
+    fraction of the elimination SDP it replaces (benchmarks/results/mixed.json, solves).
+    """
+    from .. import riccati   # independent of this package
+    from .._errors import LmihinfError
+
+    t0 = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            gamma, Xi, Yi = riccati.optimum_certificates(prep.origin, settings)
+    except LmihinfError as exc:
+        stats["solves"].append(dict(phase="gamma_opt", source="riccati_method", status=type(exc).__name__))
+        return None
+    eigs = [np.linalg.eigh(0.5 * (M + M.T)) for M in (Xi, Yi)]
+    regular = all(w[0] > settings.rank_rtol * w[-1] for w, _ in eigs)
+    stats["solves"].append(dict(phase="gamma_opt", source="riccati_method", gamma=gamma,
+                                status="converged" if regular else "singular_certificates",
+                                solve=time.perf_counter() - t0))
+    if not regular:
+        return None
+    R, S = ((V * (gamma / w)[None, :]) @ V.T for w, V in eigs)
+    return gamma, R, S
+
+
+def _strict_design(P, spec, sc, weights, gamma_opt, settings, stats, t_start):
+    """The controller from one SDP: the strict optimum, reconstructed and verified.
+
+    The strict optimum (:func:`_sdp` with ``margin=STRICT_MARGIN``) is a point at a
+    known distance inside every LMI, so no most-interior-point solve follows. Used from
+    the unconstrained optimum's normalization (:func:`_engine_start`); ``bound_opt`` is
+    then that optimum. None when the SDP has no usable point or the controller fails
+    verification: the caller then takes the optimum and most-interior-point path
+    (:func:`_design`), which also names an infeasible problem.
+    """
+    reg = spec["region"]
+    bs = sc.apply(P.blocks)
+    blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
+    vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, margin=STRICT_MARGIN, weights=weights,
+                      rho=_RHO * P.nx)
+    stats["solves"].append(dict(phase="strict", status=info.status, iterations=info.iterations,
+                                build=info.build_time, solve=info.solve_time, margin=STRICT_MARGIN))
+    if vals is None or info.status not in ("optimal", "optimal_inaccurate"):
+        return None
+    K, cond = _controller(P, bs, sc, vals, settings)
+    gf = sc.gamma_factor
+    bounds = dict(hinf_opt=gamma_opt, hinf=np.sqrt(vals["g"]) / gf)
+    margins = dict(t=vals["t"], cond_I_minus_XY=cond, min_eig_XY=min_eig(
+        np.block([[vals["Y"], np.eye(P.nx)], [np.eye(P.nx), vals["X"]]])))
+    t0 = time.perf_counter()
+    CL, ver, objectives = _verify(P, K, spec, reg, bounds, settings, margins, [])
+    stats["verify"] = stats.get("verify", 0.0) + time.perf_counter() - t0
+    if not (ver.stable and all(o["ok"] for o in objectives.values())):
+        return None
+    return _result(P, K, CL, ver, objectives, sc, vals, stats, [], t_start)
 
 
 def _is_stability_region(region, dt):

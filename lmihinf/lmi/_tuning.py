@@ -50,3 +50,14 @@ POLISH_WARN = 1e-3
 # (lmi/_elimination.solve_center): their point need only be strictly feasible, and every
 # objective is verified afterwards.
 MARGIN_EPS = 1e-6
+
+# Margin (relative to the normalization of the unknowns) of every LMI in the strict
+# optimum of the multi-objective design (lmi/_mixed.py, _strict_design), the one solve
+# its controller comes from. Measured on the paper plant with Sector(0.1) & Disk(0, 2e3)
+# (benchmarks/mixed.py), the most-interior point at 2 % above the optimum had a margin
+# of 4e-4 to 7e-4 (and none at 0.5 % and 1 %). On eight region designs (random plants,
+# sb10fd, SGC97 Ex. 7) at 1e-4 the LMI's bound was up to 25 % above that of the optimum
+# and most-interior-point pair (verified norms as good or better); at 1e-5 within 2.5 %
+# of it, the verified norms within 0.05 % or better (tests/test_mixed.py compares the
+# two on one of them).
+STRICT_MARGIN = 1e-5

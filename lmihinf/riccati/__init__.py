@@ -25,7 +25,7 @@ from ._normalize import normalize
 from ._ric import feasibility
 from ._search import gamma_search
 
-__all__ = ["synthesize", "optimum"]
+__all__ = ["synthesize", "optimum", "optimum_certificates"]
 
 # the backoff is multiplied by these factors when a controller fails verification
 _RECOVERY_FACTORS = (1.0, 10.0, 100.0)
@@ -207,6 +207,23 @@ def optimum(P, settings=DEFAULT_SETTINGS):
     N, _, scale = _prepared(P, settings, {})
     lo, best, evals = gamma_search(N, settings, scale=scale)
     return float(best.gamma), float(lo), evals
+
+
+def optimum_certificates(P, settings=DEFAULT_SETTINGS):
+    """The gamma-iteration's best feasible level and its Riccati solutions: ``(gamma, X, Y)``.
+
+    ``X``, ``Y`` are the stabilizing solutions ``X_inf``, ``Y_inf`` at ``gamma`` (the
+    upper end of :func:`optimum`'s closed bracket) in the plant's state coordinates; for
+    the LMI method's multi-objective stage, whose unknowns they normalize (continuous
+    plants only: for a discrete plant they would be those of its bilinear image). Raises
+    as :func:`optimum` does, and :class:`lmihinf.DimensionError` for a discrete plant.
+    """
+    if P.dt != 0:
+        raise DimensionError("optimum_certificates: a continuous-time plant is required")
+    N, _, scale = _prepared(P, settings, {})
+    _, best, _ = gamma_search(N, settings, scale=scale)
+    s = N.s   # x = diag(s) x~, as in _controller
+    return float(best.gamma), best.X / s[:, None] / s[None, :], best.Y * s[:, None] * s[None, :]
 
 
 def _consistent_optimum(gamma_opt, achieved, lo, evals, notes):
