@@ -250,6 +250,44 @@ def test_region_design_falls_back_when_the_strict_sdp_has_no_point(monkeypatch):
     assert a["value"] <= b["value"] * (1 + 5e-4) and a["bound"] <= b["bound"] * 1.03
 
 
+@pytest.mark.parametrize("dt, h2", [(0.0, None), (0.1, None), (0.0, ([1], None))])
+def test_affine_lmis_reproduce_the_lmis_at_a_random_point(dt, h2):
+    """The LMIs as affine maps of one vector (evaluated on unit vectors, stacked) equal
+    the LMIs evaluated directly at a random point of the unknowns."""
+    import lmihinf.lmi._mixed as mixed
+    from lmihinf.lmi._channel import channel_blocks
+
+    P = examples.random_plant(3, 2, 2, 2, 1, rng=50, dt=dt)
+    P = P.replace(D11=np.zeros_like(P.D11)) if h2 else P
+    rng = np.random.default_rng(51)
+    settings = lmihinf.DEFAULT_SETTINGS
+    spec = mixed._check(P, (None, None), h2, (1.0, 1.0), None, None, R.Disk(0.0, 0.9) if dt else R.Sector(0.3),
+                        None, settings)
+    bs, n = P.blocks, P.nx
+    blocks = spec["region"].blocks
+    weights = tuple(np.eye(n) + 0.1 * rng.standard_normal((n, n)) for _ in range(2))
+    Dh, _ = mixed._feedthrough(bs, spec, dt, settings.rank_rtol)
+    v = mixed._variables(n, Dh, weights)
+    channels = {k: None if spec[k] is None else channel_blocks(bs, *spec[k], settings.rank_rtol)
+                for k in ("hinf", "h2")}
+    if channels["h2"] is not None:
+        v["q"] = mixed.cp.Variable((1, 1), symmetric=True)
+    Tc = sla.block_diag(*[np.linalg.inv(L) for L in weights])
+    exprs = mixed._affine_lmis(bs, dt, channels, blocks, v, weights, Tc)
+    for var in {id(x): x for e, _ in exprs for x in e.variables()}.values():
+        val = rng.standard_normal(var.shape)
+        var.value = 0.5 * (val + val.T) if var.is_symmetric() else val
+    num = {k: (None if v[k] is None else float(v[k].value) if k == "g" else np.asarray(v[k].value))
+           for k in mixed._UNKNOWNS}
+    num.update(mixed._denormalized(num, weights))
+    direct = mixed._lmis(bs, dt, channels, blocks, num)
+    assert len(direct) == len(exprs) >= 3
+    for (E, s, layout), (expr, s2) in zip(direct, exprs):
+        E = mixed._congruence(E, layout, Tc)
+        assert s == s2
+        np.testing.assert_allclose(expr.value, 0.5 * (E + E.T), rtol=1e-10, atol=1e-10 * np.abs(E).max())
+
+
 def test_infeasible_region_names_the_region():
     # a stable mode at s = -1 that no controller moves (uncontrollable and unobservable)
     P0 = examples.random_plant(2, 1, 1, 1, 1, rng=3)

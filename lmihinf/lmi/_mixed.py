@@ -85,6 +85,7 @@ from typing import Any
 import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
+from scipy import sparse
 
 from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverError, VerificationError
 from .._result import HinfResult, Verification, verify_controller
@@ -266,18 +267,59 @@ def _feedthrough(bs, spec, dt, rank_rtol):
 
 
 def _variables(n, Dh, weights):
-    Lr, Ls = weights
     nu, ny = Dh.shape
     v = dict(Xt=cp.Variable((n, n), symmetric=True), Yt=cp.Variable((n, n), symmetric=True),
              At=cp.Variable((n, n)), Bt=cp.Variable((n, ny)), Ct=cp.Variable((nu, n)),
              Dh=Dh, g=cp.Variable(), q=None)
-    v.update(X=Ls @ v["Xt"] @ Ls.T, Y=Lr @ v["Yt"] @ Lr.T, Ah=Ls @ v["At"] @ Lr.T, Bh=Ls @ v["Bt"],
-             Ch=v["Ct"] @ Lr.T)
+    v.update(_denormalized(v, weights))
     return v
 
 
-def _lmis(bs, dt, channels, region_blocks, v, bmat=cp.bmat):
-    """(constraints as (expression, sense, layout) triples, equality constraints).
+def _denormalized(v, weights):
+    """``X, Y, Ah, Bh, Ch`` from the normalized unknowns (cvxpy expressions or ndarrays)."""
+    Lr, Ls = weights
+    return dict(X=Ls @ v["Xt"] @ Ls.T, Y=Lr @ v["Yt"] @ Lr.T, Ah=Ls @ v["At"] @ Lr.T, Bh=Ls @ v["Bt"],
+                Ch=v["Ct"] @ Lr.T)
+
+
+# the unknowns the LMIs are affine in, in the order of _affine_lmis's vector
+_UNKNOWNS = ("Xt", "Yt", "At", "Bt", "Ct", "Dh", "g", "q")
+
+
+def _affine_lmis(bs, dt, channels, region_blocks, v, weights, Tc):
+    """The LMIs of :func:`_lmis` (symmetrized, the congruence ``Tc`` applied when given)
+    as ``(expression, sense)``, each expression one affine map of one vector of unknowns.
+
+    The maps are evaluated in floating point on the unit vectors (the LMIs are affine in
+    the unknowns, so this is exact up to rounding). Why: cvxpy compiles a few nodes with
+    a sparse coefficient matrix much faster than the expression tree of products, Kronecker
+    products and block matrices (measured: benchmarks/results/mixed.json, ``build``).
+    """
+    keys = [k for k in _UNKNOWNS if v[k] is not None]
+    shapes = [(1, 1) if k == "g" else v[k].shape for k in keys]
+    sizes = [r * c for r, c in shapes]
+    # the unknowns at 0 and at each unit vector: one stack of N + 1 points
+    points = np.vstack([np.zeros(sum(sizes)), np.eye(sum(sizes))])
+    num = {k: _tr(p.reshape((-1, c, r))) for k, p, (r, c) in zip(keys, np.split(points, np.cumsum(sizes)[:-1], axis=1),
+                                                               shapes)}
+    num.setdefault("q", None)
+    num.update(_denormalized(num, weights))
+    vec = cp.hstack([cp.reshape(v[k], (1,), order="F") if k == "g" else cp.vec(v[k], order="F") for k in keys])
+    out = []
+    for E, sense, layout in _lmis(bs, dt, channels, region_blocks, num):
+        E = _congruence(E, layout, Tc) if Tc is not None else E
+        E = 0.5 * (E + _tr(E))
+        # column i: vec(E(e_i)) - vec(E(0)), vec stacking columns (cvxpy's order "F")
+        F = _tr(E[1:] - E[0]).reshape(E.shape[0] - 1, -1).T
+        expr = cp.reshape(sparse.csc_matrix(F) @ vec + _tr(E[0]).ravel(), E.shape[1:], order="F")
+        out.append((expr, sense))
+    return out
+
+
+def _lmis(bs, dt, channels, region_blocks, v):
+    """The constraints as ``(matrix, sense, layout)`` triples, at numeric unknowns ``v``
+    (each unknown an array, or a stack of them along a leading axis: one stack of
+    matrices per constraint).
 
     sense -1: ``< 0``, +1: ``> 0``; layout: the diagonal blocks, ``"x"`` for one of the
     size ``2 n`` of ``[[Y, I], [I, X]]`` (the congruence of the relative margin acts on
@@ -288,36 +330,48 @@ def _lmis(bs, dt, channels, region_blocks, v, bmat=cp.bmat):
     X, Y, Ah, Bh, Ch, Dh = v["X"], v["Y"], v["Ah"], v["Bh"], v["Ch"], v["Dh"]
     n = bs["A"].shape[0]
     z = np.zeros
-    XY, AA, _, _, _ = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, None, bmat)
-    out, eqs = [(XY, +1, ("x",))], []
+    XY, AA, _, _, _ = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, None, _block)
+    out = [(XY, +1, ("x",))]
     if channels["hinf"] is not None:  # bounded-real lemma, blocks -I (w) and -g I (z), g = gamma^2
-        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, channels["hinf"], bmat)
-        nz, nw = DD.shape
+        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, channels["hinf"], _block)
+        nz, nw = DD.shape[-2:]
         if dt > 0:
-            out.append((bmat([[XY, AA, BB, z((2 * n, nz))], [AA.T, XY, z((2 * n, nw)), CC.T],
-                              [BB.T, z((nw, 2 * n)), np.eye(nw), DD.T],
+            out.append((_block([[XY, AA, BB, z((2 * n, nz))], [_tr(AA), XY, z((2 * n, nw)), _tr(CC)],
+                              [_tr(BB), z((nw, 2 * n)), np.eye(nw), _tr(DD)],
                               [z((nz, 2 * n)), CC, DD, v["g"] * np.eye(nz)]]), +1, ("x", "x", nw, nz)))
         else:
-            out.append((bmat([[AA + AA.T, BB, CC.T], [BB.T, -np.eye(nw), DD.T],
+            out.append((_block([[AA + _tr(AA), BB, _tr(CC)], [_tr(BB), -np.eye(nw), _tr(DD)],
                               [CC, DD, -v["g"] * np.eye(nz)]]), -1, ("x", nw, nz)))
     if channels["h2"] is not None:  # H2 with the auxiliary Q, nu^2 < trace(Q)
-        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, channels["h2"], bmat)
-        nz, nw = DD.shape
+        _, _, BB, CC, DD = closed_loop_terms(bs, X, Y, Ah, Bh, Ch, Dh, channels["h2"], _block)
+        nz, nw = DD.shape[-2:]
         Q = v["q"]
         if dt > 0:
-            out.append((bmat([[XY, AA, BB], [AA.T, XY, z((2 * n, nw))], [BB.T, z((nw, 2 * n)), np.eye(nw)]]), +1,
+            out.append((_block([[XY, AA, BB], [_tr(AA), XY, z((2 * n, nw))],
+                                [_tr(BB), z((nw, 2 * n)), np.eye(nw)]]), +1,
                         ("x", "x", nw)))
-            out.append((bmat([[Q, CC, DD], [CC.T, XY, z((2 * n, nw))], [DD.T, z((nw, 2 * n)), np.eye(nw)]]), +1,
+            out.append((_block([[Q, CC, DD], [_tr(CC), XY, z((2 * n, nw))], [_tr(DD), z((nw, 2 * n)), np.eye(nw)]]), +1,
                         (nz, "x", nw)))
         else:
-            out.append((bmat([[AA + AA.T, BB], [BB.T, -np.eye(nw)]]), -1, ("x", nw)))
-            out.append((bmat([[XY, CC.T], [CC, Q]]), +1, ("x", nz)))
+            out.append((_block([[AA + _tr(AA), BB], [_tr(BB), -np.eye(nw)]]), -1, ("x", nw)))
+            out.append((_block([[XY, _tr(CC)], [CC, Q]]), +1, ("x", nz)))
             # DD = 0 holds by the parametrization of D_K (see _feedthrough)
     if channels["hinf"] is None and channels["h2"] is None:  # stability (Lyapunov) when no norm implies it
-        out.append((bmat([[XY, AA], [AA.T, XY]]), +1, ("x", "x")) if dt > 0 else (AA + AA.T, -1, ("x",)))
+        out.append((_block([[XY, AA], [_tr(AA), XY]]), +1, ("x", "x")) if dt > 0 else (AA + _tr(AA), -1, ("x",)))
     if region_blocks:
         out += [(E, -1, ("x",) * L.shape[0]) for E, (L, _) in zip(region_lmis(region_blocks, XY, AA), region_blocks)]
-    return out, eqs
+    return out
+
+
+def _tr(M):
+    """The transpose of a matrix or of each matrix of a stack."""
+    return np.swapaxes(M, -1, -2)
+
+
+def _block(rows):
+    """``np.block`` of matrices and stacks of matrices (the matrices broadcast to the stacks)."""
+    lead = np.broadcast_shapes(*[np.shape(B)[:-2] for row in rows for B in row])
+    return np.block([[np.broadcast_to(B, lead + np.shape(B)[-2:]) for B in row] for row in rows])
 
 
 def _congruence(E, layout, Tc):
@@ -351,18 +405,14 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, margin=None, 
     if channels["h2"] is not None:
         nq = channels["h2"]["C1"].shape[0]
         v["q"] = cp.Variable((nq, nq), symmetric=True)
-    lmis, eqs = _lmis(bs, dt, channels, region_blocks, v)
     normalized = level is not None or margin is not None
     t = cp.Variable() if level is not None else margin if margin is not None else 0.0
-    sym = lambda E: 0.5 * (E + E.T)  # noqa: E731
-    if normalized:
-        # the margin relative to the normalization: the congruence diag(Lr^-1, Ls^-1) on
-        # each [[Y, I], [I, X]]-sized block (as the engine's change of variables, see
-        # lmi/_change_of_variables.py)
-        Tc = sla.block_diag(*[np.linalg.solve(L, np.eye(n)) for L in weights])
-        lmis = [(_congruence(E, layout, Tc), s, layout) for E, s, layout in lmis]
-    cons = [sym(E) >> t * np.eye(E.shape[0]) if s > 0 else sym(E) << -t * np.eye(E.shape[0]) for E, s, _ in lmis]
-    cons += [E == 0 for E in eqs]
+    # the margin relative to the normalization: the congruence diag(Lr^-1, Ls^-1) on each
+    # [[Y, I], [I, X]]-sized block (as the engine's change of variables, see
+    # lmi/_change_of_variables.py)
+    Tc = sla.block_diag(*[np.linalg.solve(L, np.eye(n)) for L in weights]) if normalized else None
+    lmis = _affine_lmis(bs, dt, channels, region_blocks, v, weights, Tc)
+    cons = [E >> t * np.eye(E.shape[0]) if s > 0 else E << -t * np.eye(E.shape[0]) for E, s in lmis]
     # in the scaled units gamma_s = gf gamma, nu_s = gf nu / sqrt(alpha): the user's
     # alpha gamma^2 + beta nu^2 is (alpha g + beta alpha_s trace Q) / gf^2
     gf = sc.gamma_factor
@@ -394,6 +444,7 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, margin=None, 
     if v["Xt"].value is None:
         return None, info
     val = lambda e: np.asarray(e.value, float)  # noqa: E731
+    sym = lambda E: 0.5 * (E + E.T)  # noqa: E731
     out = dict(X=sym(val(v["X"])), Y=sym(val(v["Y"])), Ahat=val(v["Ah"]), Bhat=val(v["Bh"]), Chat=val(v["Ch"]),
                Dhat=val(v["Dh"]), g=float(v["g"].value), t=float(t.value) if level is not None else float(t),
                J=float(J.value) if not isinstance(J, int) else 0.0,

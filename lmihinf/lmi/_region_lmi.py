@@ -60,12 +60,13 @@ def region_lmis(blocks, XY, AA):
     ----------
     blocks : sequence of ((k, k) ndarray, (k, k) ndarray)
         ``(L, M)`` of the region, already in the scaled frequency units.
-    XY, AA : cvxpy expressions or ndarrays, (2n, 2n)
+    XY, AA : cvxpy expressions or ndarrays, (2n, 2n), or stacks (N, 2n, 2n) of them
     """
     out = []
     for L, M in blocks:
         if isinstance(AA, np.ndarray):
-            out.append(np.kron(L, XY) + np.kron(M, AA) + np.kron(M.T, AA.T))
+            # also for stacks of matrices (kron of a matrix with a stack is the stack of krons)
+            out.append(np.kron(L, XY) + np.kron(M, AA) + np.kron(M.T, np.swapaxes(AA, -1, -2)))
         else:
             out.append(cp.kron(L, XY) + cp.kron(M, AA) + cp.kron(M.T, AA.T))
     return out
