@@ -49,7 +49,7 @@ def main(argv=None):
         rows[name] = dict(seconds=dt, gamma=float(res.gamma), gamma_opt=float(res.gamma_opt),
                           verified=bool(res.verification.passed),
                           solves=[dict(phase=s.get("phase"), status=s.get("status"), iterations=s.get("iterations"),
-                                       solve=s.get("solve")) for s in res.stats.get("solves", [])])
+                                       build=s.get("build"), solve=s.get("solve")) for s in res.stats.get("solves", [])])
         print(f"{name}: {dt:.1f} s, gamma {res.gamma:.6g}", flush=True)
     base = rows["hinfsyn_lmi"]["seconds"]
     out = dict(created=utc_now(), machine=machine_info(), plant=dict(nx=P.nx, nw=P.nw, nz=P.nz, nu=P.nu, ny=P.ny),

@@ -64,7 +64,8 @@ the initial scaling, with ``Settings.lmi_rescale_passes`` re-scaled passes.
 Engine pieces used (stable building blocks of :mod:`lmihinf.lmi`): ``initial_scaling``
 and ``certificate_scaling`` (``_scaling``), ``prepare`` and ``gamma_optimal`` (the
 engine's first two stages), ``solve`` (``_solve``), ``reconstruct`` and ``loop_shift``
-(``_reconstruct``), ``verify_controller`` (:mod:`lmihinf._result`).
+(``_reconstruct``), ``verify_controller`` (:mod:`lmihinf._result`); of the Riccati method
+:func:`lmihinf.riccati.optimum_certificates`.
 
 References
 ----------
@@ -293,7 +294,8 @@ def _affine_lmis(bs, dt, channels, region_blocks, v, weights, Tc):
     The maps are evaluated in floating point on the unit vectors (the LMIs are affine in
     the unknowns, so this is exact up to rounding). Why: cvxpy compiles a few nodes with
     a sparse coefficient matrix much faster than the expression tree of products, Kronecker
-    products and block matrices (measured: benchmarks/results/mixed.json, ``build``).
+    products and block matrices (benchmarks/results/mixed.json, ``build`` of the strict
+    SDP; the tree took 0.13 s to compile on the same machine).
     """
     keys = [k for k in _UNKNOWNS if v[k] is not None]
     shapes = [(1, 1) if k == "g" else v[k].shape for k in keys]
@@ -429,7 +431,7 @@ def _sdp(bs, dt, spec, region_blocks, settings, sc, *, level=None, margin=None, 
             cons.append(cp.trace(v["q"]) <= spec["h2_max"] ** 2 * gf ** 2 / sc.alpha)
     if spec["dk_max"]:
         cons.append(cp.sigma_max(np.diag(sc.du) @ v["Dh"] @ np.diag(1.0 / sc.dy)) <= spec["dk_max"])
-    if normalized:   # a bounded feasible set: the margin problem has a maximizer
+    if normalized:   # a bounded feasible set: a maximizer of the margin, a minimizer at finite unknowns
         ctrl = cp.hstack([cp.vec(v[k], order="F") for k in ("At", "Bt", "Ct")]
                          + ([cp.vec(v["Dh"], order="F")] if dk_free else []))
         cons += [cp.trace(v["Xt"]) + cp.trace(v["Yt"]) <= rho, cp.norm(ctrl, 2) <= 10.0 * rho]
