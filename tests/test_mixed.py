@@ -241,6 +241,7 @@ def test_region_design_falls_back_when_the_strict_sdp_has_no_point(monkeypatch):
     r = mixed_syn(P, hinf=(None, None), region=region)
     phases = [s["phase"] for s in r.stats["solves"]]
     assert "strict" in phases and "optimum" in phases and "margin" in phases
+    assert any(n.startswith("the strict SDP ended") for n in r.stats["notes"]), r.stats["notes"]
     assert [s["phase"] for s in one.stats["solves"]][-1] == "strict"
     for res in (one, r):
         h = res.objectives["hinf"]

@@ -567,10 +567,12 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     reg = spec["region"]
     stats = dict(method="lmi_mixed", solves=[])
     start = _engine_start(P, spec, settings, stats) if spec["hinf"] is not None and spec["h2"] is None else None
+    notes = []
     if start is not None:
-        done = _strict_design(P, spec, *start, settings, stats, t_start)
+        done, why = _strict_design(P, spec, *start, settings, stats, t_start)
         if done is not None:
             return done
+        notes.append(why)
     sc, weights = start[:2] if start is not None else (initial_scaling(P.blocks, P.dt), None)
     bs = sc.apply(P.blocks)
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
@@ -604,7 +606,7 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
         if again is None:
             break
         vals, info, sc, bs = again, info2, sc2, bs2
-    notes = [] if info.ok else [f"the optimum is an estimate: the SDP ended {info.status!r}"]
+    notes += [] if info.ok else [f"the optimum is an estimate: the SDP ended {info.status!r}"]
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
     return _design(P, spec, sc, bs, blocks, vals, settings, stats, notes, t_start)
 
@@ -684,9 +686,10 @@ def _strict_design(P, spec, sc, weights, gamma_opt, settings, stats, t_start):
     The strict optimum (:func:`_sdp` with ``margin=STRICT_MARGIN``) is a point at a
     known distance inside every LMI, so no most-interior-point solve follows. Used from
     the unconstrained optimum's normalization (:func:`_engine_start`); ``bound_opt`` is
-    then that optimum. None when the SDP has no usable point or the controller fails
-    verification: the caller then takes the optimum and most-interior-point path
-    (:func:`_design`), which also names an infeasible problem.
+    then that optimum. Returns ``(result, None)``, or ``(None, why)`` when the SDP has no
+    usable point or the controller fails verification: the caller then takes the optimum
+    and most-interior-point path (:func:`_design`), which also names an infeasible
+    problem, and notes ``why``.
     """
     reg = spec["region"]
     bs = sc.apply(P.blocks)
@@ -696,7 +699,7 @@ def _strict_design(P, spec, sc, weights, gamma_opt, settings, stats, t_start):
     stats["solves"].append(dict(phase="strict", status=info.status, iterations=info.iterations,
                                 build=info.build_time, solve=info.solve_time, margin=STRICT_MARGIN))
     if vals is None or info.status not in ("optimal", "optimal_inaccurate"):
-        return None
+        return None, f"the strict SDP ended {info.status!r}" + (" without a point" if vals is None else "")
     K, cond = _controller(P, bs, sc, vals, settings)
     gf = sc.gamma_factor
     bounds = dict(hinf_opt=gamma_opt, hinf=np.sqrt(vals["g"]) / gf)
@@ -706,8 +709,8 @@ def _strict_design(P, spec, sc, weights, gamma_opt, settings, stats, t_start):
     CL, ver, objectives = _verify(P, K, spec, reg, bounds, settings, margins, [])
     stats["verify"] = stats.get("verify", 0.0) + time.perf_counter() - t0
     if not (ver.stable and all(o["ok"] for o in objectives.values())):
-        return None
-    return _result(P, K, CL, ver, objectives, sc, vals, stats, [], t_start)
+        return None, f"the strict SDP's controller failed verification: {objectives}"
+    return _result(P, K, CL, ver, objectives, sc, vals, stats, [], t_start), None
 
 
 def _is_stability_region(region, dt):
