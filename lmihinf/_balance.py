@@ -31,7 +31,8 @@ def matrix_balance(A, permute=False, separate=True, **kwargs):
     n = A.shape[0]
     if n == 0:
         return A.astype(float), (np.ones(0), np.arange(0))
-    gebal, = sla.get_lapack_funcs(("gebal",), (A,))
+    # the float64 driver without get_lapack_funcs' type dispatch (a third of the call)
+    gebal = sla.lapack.dgebal if A.dtype == np.float64 else sla.get_lapack_funcs(("gebal",), (A,))[0]
     B, lo, hi, ps, info = gebal(A, scale=1, permute=0)
     if info < 0:
         raise ValueError(f"xGEBAL: illegal value in argument number {-info}")

@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._small import solve
+
 __all__ = ["j_hamiltonian", "l2_offset"]
 
 
@@ -48,9 +50,9 @@ def j_hamiltonian(A, B1, C1, C2, D11, g2):
     M = g2 * np.eye(c) - D11a.T @ D11a
     Nm = g2 * np.eye(D11.shape[0]) - D11a @ D11a.T
     Ct = C1 - D11b @ C2
-    MD = np.linalg.solve(M, D11a.T) if c else np.zeros((0, C1.shape[0]))
-    MB = np.linalg.solve(M, B1a.T) if c else np.zeros((0, A.shape[0]))
-    NC = np.linalg.solve(Nm, Ct)
+    MD = solve(M, D11a.T) if c else np.zeros((0, C1.shape[0]))
+    MB = solve(M, B1a.T) if c else np.zeros((0, A.shape[0]))
+    NC = solve(Nm, Ct)
     Ay = A - B1b @ C2 + B1a @ (MD @ Ct)
     Q = g2 * (B1a @ MB)
     G = Ct.T @ NC - C2.T @ C2

@@ -30,12 +30,14 @@ import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
 from .._norms import norm2
+from .._small import eigh, eigvalsh
 from ._hamiltonian import j_hamiltonian
 from ._newton import newton_stabilizing
 
 __all__ = ["Feasibility", "feasibility", "gains", "solve_ham", "reexamine"]
 
 _EPS = np.finfo(float).eps
+_TINY = np.finfo(float).tiny
 
 
 @dataclass
@@ -66,7 +68,7 @@ def solve_ham(Ham, settings, Habs=None):
     if n == 0:
         return np.zeros((0, 0)), "ok", {"roundoff": 0.0}
     X, why, info = _solve_schur(Ham, settings, Habs)
-    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * np.linalg.norm(X, 1):
+    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * _norm1(X):
         X, info = _refine(Ham, Habs, X, info, settings)
     return X, why, info
 
@@ -237,7 +239,7 @@ def _subspace_inertia(U, d):
     n = U.shape[0] // 2
     Ub = U * d[:, None]
     M = Ub[:n, :n].T @ Ub[n:, :n]
-    ev = np.linalg.eigvalsh((M + M.T) / 2)
+    ev = eigvalsh((M + M.T) / 2)
     # relative to the size of the product's terms, not to M itself (X = 0: M is noise)
     scale = norm2(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n])) if n else 0.0
     if not scale > 0:
@@ -258,11 +260,11 @@ def _sign_resolved(info):
 
 def _psd_fails(X, floor, settings):
     """True when X has an eigenvalue below -(riccati_psd_rtol ||X|| + round-off level)."""
-    ev = np.linalg.eigvalsh(X)
+    ev = eigvalsh(X)
     if not ev.size:
         return False, 0.0
-    nrm = float(np.max(np.abs(ev)))
-    rel = float(ev[0] / max(nrm, floor, np.finfo(float).tiny))
+    nrm = float(max(-ev[0], ev[-1]))   # the largest |eigenvalue| (ev ascending)
+    rel = float(ev[0] / max(nrm, floor, _TINY))
     return bool(ev[0] < -(settings.riccati_psd_rtol * nrm + floor)), rel
 
 
@@ -321,9 +323,9 @@ def feasibility(N, gamma, settings):
     if bad:
         return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
     # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
-    ev, V = np.linalg.eigh(Y)
+    ev, V = eigh(Y)
     Rh = V * np.sqrt(np.clip(ev, 0.0, None))[None, :]
-    rho = float(np.linalg.eigvalsh(Rh.T @ X @ Rh).max()) if n else 0.0
+    rho = float(eigvalsh(Rh.T @ X @ Rh)[-1]) if n else 0.0
     margins["rho_XY_over_gamma2"] = rho / g2
     if not rho < g2:
         return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
