@@ -28,9 +28,11 @@ check refuses (an invariant zero at the data's precision on the axis), while the
 realizations, whose sign tests are unresolved near the optimum, moved within their known
 scatter of 1e-4.
 
-When the lower end is 0 (no Parrott bound), ``hi`` is divided by 10 until infeasible or
-below the absolute tolerance: gamma_opt = 0 is a legitimate answer (python-control's own
-hinfsyn test plant has it). Every loop is bounded by ``riccati_max_iter``; there is never a
+When the lower end is 0 (no Parrott bound), ``hi`` is divided by 10, 100, 1e4, ... (each
+factor the square of the last) until infeasible or below the absolute tolerance:
+gamma_opt = 0 is a legitimate answer (python-control's own hinfsyn test plant has it,
+reached in 5 tests from the plant's scale instead of 14 with a fixed factor 10), and an
+optimum far below the scale is bracketed within a factor of its square root. Every loop is bounded by ``riccati_max_iter``; there is never a
 fixed-step scan.
 """
 
@@ -104,6 +106,7 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
     feasible_pts = [(hi, hi_result)]
     widths = []   # after each tested gamma: the initial bracket's ends were not both tested
     side = 0  # +1: lo was kept by the last step, -1: hi was kept
+    drop = 10.0  # the next division of hi while lo is the untested bound 0
     w_lo = 1.0  # Illinois weight of lo's rcond(U11) in the boundary estimate
     while True:
         tol = max(settings.riccati_gamma_rtol * hi, atol)
@@ -116,8 +119,10 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
         elif not stalled and lo_result is not None:
             root = _boundary_root(lo_result, feasible_pts, lo, w_lo)
         g = _place(root, lo, hi, tol)
-        if g is None:
-            g = (lo * hi) ** 0.5 if lo > 0 else hi / 10.0
+        if g is None and lo > 0:
+            g = (lo * hi) ** 0.5
+        elif g is None:
+            g, drop = max(hi / drop, 0.1 * atol), drop * drop
         if not lo < g < hi:      # bracket at floating-point resolution
             break
         r = test(g)
