@@ -46,6 +46,7 @@ ISBN 0-13-456567-3.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -137,11 +138,25 @@ def uncontrollable_modes(A, B, rtol):
         # Q = Householder basis whose first r columns span range(B) (those of U[:, :r]),
         # applied as r reflectors (LAPACK ormqr): O(n^2 r) per step, O(n^3) in all --
         # not a dense n x n similarity per step (O(n^4) for few inputs)
-        qr, tau = sla.qr(U[:, :r], mode="raw")[0]
+        qr, tau = _geqrf(U[:, :r])
         QtA = _ormqr(qr, tau, Acur, "L", "T")
         T = _ormqr(qr, tau, QtA, "R", "N")
         Acur, Bcur = T[r:, r:], T[r:, :r]
     return np.linalg.eigvals(Acur) if Acur.shape[0] else np.zeros(0, complex)
+
+
+def _geqrf(M):
+    """Householder QR of ``M`` as reflectors ``(qr, tau)`` (LAPACK dgeqrf, what
+    ``scipy.linalg.qr(M, mode="raw")`` returns, without its checks and workspace query)."""
+    qr, tau, _, info = sla.lapack.dgeqrf(M, lwork=max(1, 64 * M.shape[1]))
+    if info != 0:  # pragma: no cover - argument errors only
+        raise np.linalg.LinAlgError(f"dgeqrf failed (info {info})")
+    return qr, tau
+
+
+def _norm1(M):
+    """``np.linalg.norm(M, 1)`` (0.0 for an empty M), without its dispatch."""
+    return float(np.abs(M).sum(axis=0).max()) if M.size else 0.0
 
 
 def _ormqr(qr, tau, C, side, trans):
@@ -167,8 +182,7 @@ def _balanced(A, B, C):
     Ab, Bb, Cb = balance_exact(A, B, C)
 
     def size(a, b, c):
-        return max(np.linalg.norm(a, 1), np.linalg.norm(b, 1) if b.size else 0.0,
-                   np.linalg.norm(c, 1) if c.size else 0.0)
+        return max(_norm1(a), _norm1(b), _norm1(c))
 
     if size(Ab, Bb, Cb) > size(A, B, C):
         return A, B, C
@@ -176,7 +190,7 @@ def _balanced(A, B, C):
 
 
 def _square_pencil_zeros(M, N, scale):
-    alpha, beta = sla.eig(M, N, right=False, homogeneous_eigvals=True)
+    alpha, beta = sla.eig(M, N, right=False, homogeneous_eigvals=True, check_finite=False)
     # Generalized eigenvalues beyond 1e8 times the data scale are the pencil's infinite
     # eigenvalues as QZ returns them (|beta| at round-off level).
     finite = np.abs(beta) * 1e8 * max(scale, np.finfo(float).tiny) > np.abs(alpha)
@@ -196,12 +210,12 @@ def _block_scaled(A, B, C, D):
     similarity of a sampled weight, tests/stress_synthesis.py) makes the whole pencil's
     round-off level 1e2 times A's, and a zero 1e-9 inside the unit circle, resolved by
     the data to 1e-13, looked as if it were on the circle (see :func:`_rank_margin`)."""
-    na = np.linalg.norm(A, 2) if A.size else 0.0
+    na = norm2(A)
     if not na > 0:
         return A, B, C, D
 
     def power(M):
-        nm = np.linalg.norm(M, 2) if M.size else 0.0
+        nm = norm2(M)
         return 2.0 ** np.round(np.log2(nm / na)) if nm > 0 else 1.0
 
     beta, c = power(B), power(C)
@@ -287,8 +301,7 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
     N[:n, :n] = np.eye(n)
     if p == m:
         return _square_pencil_zeros(np.block([[A, B], [C, D]]), N, scale), False
-    rng = np.random.default_rng(20240613)  # fixed: reports must be reproducible
-    Q, _ = np.linalg.qr(rng.standard_normal((p, p)))
+    Q = _compression(p)
     Qm, Qp = Q[:, :m], Q[:, m:]
     Cm, Dm = Qm.T @ C, Qm.T @ D
     if np.linalg.cond(Dm) < 1e6:
@@ -296,11 +309,11 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
         # case): its zeros are the eigenvalues of A - B Dm^{-1} Cm, a standard eigenproblem
         # (Hessenberg QR, several times cheaper than QZ on the (n + m) pencil)
         G = np.linalg.solve(Dm, Cm)
-        cand, Vx = sla.eig(A - B @ G)
+        cand, Vx = sla.eig(A - B @ G, check_finite=False)
         V = np.vstack([Vx, -G @ Vx])
     else:
         M = np.block([[A, B], [Cm, Dm]])
-        (alpha, beta), V = sla.eig(M, N, right=True, homogeneous_eigvals=True)
+        (alpha, beta), V = sla.eig(M, N, right=True, homogeneous_eigvals=True, check_finite=False)
         finite = np.abs(beta) * 1e8 * scale > np.abs(alpha)
         cand, V = alpha[finite] / beta[finite], V[:, finite]
     # A candidate is a zero of the tall pencil when its eigenvector v of the compressed
@@ -314,6 +327,16 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
     res = np.linalg.norm(Qp.T @ (CD @ V), axis=0)
     ref = max(norm2(CD), np.finfo(float).tiny) * np.linalg.norm(V, axis=0)
     return cand[res <= np.sqrt(_EPS) * ref], False
+
+
+@functools.lru_cache(maxsize=64)
+def _compression(p):
+    """The fixed random orthonormal p x p matrix of the row compression (reports must be
+    reproducible; built once per size)."""
+    rng = np.random.default_rng(20240613)
+    Q, _ = np.linalg.qr(rng.standard_normal((p, p)))
+    Q.setflags(write=False)
+    return Q
 
 
 @dataclass(frozen=True)
@@ -468,7 +491,7 @@ def _snapped(modes, lam, scale):
 
 def _mode_item(key, name, meaning, A, B, dt, scale, settings, what, good):
     # one eigendecomposition for the PBH test and the reported values
-    lam, W = sla.eig(A, left=True, right=False) if A.shape[0] else (np.zeros(0, complex), None)
+    lam, W = sla.eig(A, left=True, right=False, check_finite=False) if A.shape[0] else (np.zeros(0, complex), None)
     modes_unc = _snapped(uncontrollable_modes(A, B, settings.rank_rtol), lam, scale)
     bad = modes_unc[_on_or_beyond_boundary(modes_unc, dt, scale, settings)] if modes_unc.size else modes_unc
     extra = [x for x in _pbh_failures(A, B, lam, W, dt, scale, settings)
