@@ -42,6 +42,11 @@ the old iteration stop 1.6 % low on COMPleib TF1):
   peak in a badly conditioned basis is evaluated to a few ulps, not to ``cond(T) eps``;
 - the initial lower bound evaluates ``sigma_max`` at 0, at infinity (or ``z = -1``) and at
   the frequency of every pole (lightly damped peaks are in the start set);
+- the early level-set steps, whose gains are far above the plain solve's error bound,
+  take the plain value minus that bound (a lower bound: an ill-conditioned closed loop,
+  whose every exact value needs the twice-precision refinement, then pays for it only
+  where the gain is at round-off level); an exact value, once known at a frequency, is
+  not computed again;
 - the candidate test for imaginary-axis (unit-circle) eigenvalues is loose and
   scale-aware (relative to the eigenvalue's modulus and to the backward error
   ``eps ||H||`` of the eigensolver): a spurious candidate only costs one frequency
@@ -87,6 +92,7 @@ import scipy.linalg as sla
 
 from ._balance import balance_exact
 from ._freqresp import Response
+from ._norms import norm2
 
 __all__ = ["hinfnorm_data", "is_stable_data"]
 
@@ -345,6 +351,7 @@ class _Search:
 
     def __init__(self, resp, dt):
         self.resp, self.dt = resp, dt
+        self.known = {}   # frequency -> exact value
         # the stationary points of sigma_max (even in omega; in the angle about pi too)
         self.even = (0.0, np.pi) if dt > 0 else (0.0,)
         # round-off level of the exact values (twice the working precision) on the
@@ -355,13 +362,54 @@ class _Search:
         self.floor = 64 * _EPS ** 2 * (bc + (np.linalg.norm(D, 1) if D.size else 0.0))
 
     def exact_many(self, w, below=None, every=False):
-        return self.resp.exact_many(_points(np.asarray(w, float), self.dt), below, every)
+        """:meth:`Response.exact_many` at the frequencies ``w``; a frequency whose exact
+        value is known from an earlier call is not evaluated again (the level-set bound's
+        point is among the windows of the safety pass and the samples of the polish), and
+        its value serves as the level below which the others need no exact value."""
+        w = np.asarray(w, float).ravel()
+        known = np.array([x in self.known for x in w], bool)
+        out = np.array([self.known.get(x, np.nan) for x in w])
+        new = np.flatnonzero(~known)
+        if new.size:
+            if known.any() and not every:
+                below = max(-np.inf if below is None else below, float(out[known].max()))
+            vals = self.resp.exact_many(_points(w[new], self.dt), below, every)
+            out[new] = vals
+            # exact: every value of an `every` batch, else the largest of the batch
+            keep = new if every else new[[int(np.argmax(vals))]]
+            if every or vals.max() > (-np.inf if below is None else below):
+                self.known.update(zip(w[keep].tolist(), out[keep].tolist()))
+        return out
 
-    def best(self, w, keep):
-        """Exact values at the ``keep`` most promising of the frequencies ``w``."""
+    def lower(self, w):
+        """Lower bounds on ``sigma_max`` at the frequencies ``w`` from one plain solve each,
+        and where they are exact: ``(bounds, exact)``. The plain value where its error
+        bound makes it exact for :meth:`Response.exact_many` (and ``sigma_max(D)`` at
+        infinite frequency), else the plain value minus its error bound (``-inf`` where
+        the solve failed).
+
+        A tenth of the cost of :meth:`exact_many` where the plain bound is too wide for
+        an exact value (an ill-conditioned closed loop, where each refined evaluation is
+        one more batched twice-precision solve); enough for the level-set iteration's
+        early steps, whose gains are far larger than the bound.
+        """
+        pts = _points(np.asarray(w, float), self.dt)
+        out = np.full(pts.size, -np.inf)
+        exact = ~np.isfinite(pts)
+        out[exact] = norm2(self.resp.D)
+        fin = np.flatnonzero(~exact)
+        if fin.size:
+            _, ok, g, e = self.resp._plain_many(pts[fin])
+            out[fin] = np.where(ok, g, np.where(np.isfinite(g) & np.isfinite(e), g - e, -np.inf))
+            exact[fin] = ok
+        return out, exact
+
+    def promising(self, w, keep):
+        """Indices of the ``keep`` most promising of the frequencies ``w`` by the screen,
+        and of both ends of the range."""
         w = np.asarray(w, float)
         if w.size <= keep:
-            return self.exact_many(w), np.arange(w.size)
+            return np.arange(w.size)
         approx = self.resp.screen(_points(w, self.dt))
         idx = np.argsort(approx)[::-1][:keep]
         # The two ends of the frequency range (0 and infinity, or pi) are stationary
@@ -369,8 +417,7 @@ class _Search:
         # wrong by 1e-3 at DC (a squared near-integrator weight of the synthesis stress
         # family, tests/test_hinfnorm_stress.py), where the peak can be.
         ends = [int(np.argmin(w)), int(np.argmax(w))]
-        idx = np.concatenate([idx, [i for i in ends if i not in idx]]).astype(int)
-        return self.exact_many(w[idx]), idx
+        return np.concatenate([idx, [i for i in ends if i not in idx]]).astype(int)
 
     def local_max(self, w0, f0, wl, wr):
         """The largest local maximum near ``w0`` in ``[wl, wr]`` (never below ``f0``).
@@ -396,11 +443,16 @@ class _Search:
         return _polish(lambda ws: self.exact_many(ws, every=True), w0, wl, wr, f0, self.floor, self.even)
 
 
-def _level_set(S, g_lb, w_pk, H, r, dt):
-    """Level-set iteration from the attained bound ``g_lb`` (at ``w_pk``).
+def _level_set(S, g_lb, w_pk, H, r, dt, attained=True, plain=True):
+    """Level-set iteration from the bound ``g_lb`` at ``w_pk``.
 
-    ``H = (T, B, C, D)`` is the Schur realization used for the crossings. Returns
-    ``(g_lb, w_pk, bracket)``; every returned value is exact on the data.
+    ``H = (T, B, C, D)`` is the Schur realization used for the crossings. ``attained``:
+    ``g_lb`` is the exact value at ``w_pk`` (else a lower bound on it). A step whose
+    plain lower bound (:meth:`_Search.lower`) already beats the level takes that bound
+    (``plain``; no exact evaluation for the early steps, whose gains are far above the
+    plain error); the stopping test, where the gain is at round-off level, always
+    uses exact values. Returns ``(g_lb, w_pk, bracket)``; the returned value is exact
+    on the data.
     """
     T, Bs, Cs, D = H
     bracket = None
@@ -412,7 +464,29 @@ def _level_set(S, g_lb, w_pk, H, r, dt):
         top = np.pi if dt > 0 else (2.0 * w.max() if w.max() > 0 else 1.0)
         grid = np.unique(np.concatenate([[0.0], w, [top]]))
         mids = 0.5 * (grid[:-1] + grid[1:])
-        vals, idx = S.best(mids, keep=4)
+        idx = S.promising(mids, keep=4)
+        exact = None
+        if plain:
+            low, exact = S.lower(mids[idx])
+            k = int(np.argmax(low))
+            if low[k] > (1.0 + r) * g_lb:   # the exact value is larger still
+                j = int(idx[k])
+                g_lb, w_pk, bracket, attained = float(low[k]), float(mids[j]), (grid[j], grid[j + 1]), bool(exact[k])
+                continue
+            # the gains are now at the level of the plain error: exact values from here on
+            plain = False
+        if attained and exact is not None and exact.all():
+            vals = low   # the plain values are the exact ones (Response.exact_many's test)
+        else:
+            vals = S.exact_many(mids[idx] if attained else np.append(mids[idx], w_pk))
+        if not attained:
+            # the bound's own point, evaluated in the same batch: the largest value of a
+            # batch is exact, and then it replaces the bound
+            vals, v_pk = vals[:-1], float(vals[-1])
+            if v_pk >= vals.max():
+                if v_pk < g_lb:   # the plain error bound was not one: exact values only
+                    return _level_set(S, v_pk, w_pk, H, r, dt, plain=False)
+                g_lb, attained = v_pk, True
         if vals.max() <= (1.0 + r) * g_lb and idx.size < mids.size:
             # the screening only orders the midpoints: before stopping, evaluate exactly
             # every midpoint whose screened value is near or above the level
@@ -426,7 +500,12 @@ def _level_set(S, g_lb, w_pk, H, r, dt):
         if vals[k] <= (1.0 + r) * g_lb:
             break
         j = int(idx[k])
-        g_lb, w_pk, bracket = float(vals[k]), float(mids[j]), (grid[j], grid[j + 1])
+        g_lb, w_pk, bracket, attained = float(vals[k]), float(mids[j]), (grid[j], grid[j + 1]), True
+    if not attained:
+        v = float(S.exact_many([w_pk], every=True)[0])
+        if v < g_lb:
+            return _level_set(S, v, w_pk, H, r, dt, plain=False)
+        g_lb = v
     return g_lb, w_pk, bracket
 
 
@@ -446,7 +525,7 @@ def _safety_pass(S, lam, g_lb, dt):
         return None
     approx = S.resp.screen(_points(w, dt))
     # the screen's error can reach 1e-3 relative next to near-cancelled slow poles (see
-    # _Search.best): candidates within 1e-2 of the bound get the exact evaluation
+    # _Search.promising): candidates within 1e-2 of the bound get the exact evaluation
     cand = np.flatnonzero(approx >= (1.0 - 1e-2) * g_lb)
     # every window within 1e-2, not the best few by the screen: next to a double pole at
     # z = 1 - 1e-7 the screen ranked the peak's window below the eighth (1.7e-6 missed)
@@ -465,6 +544,23 @@ def _safety_pass(S, lam, g_lb, dt):
         wr = min(wr, np.pi)
     wj, f = S.local_max(wj, f, wl, wr)
     return (f, wj, (wl, wr)) if f > g_lb else None
+
+
+def _start(S, w):
+    """The initial bound from the start frequencies ``w``: ``(g, w_g, attained)``.
+
+    The largest plain lower bound (:meth:`_Search.lower`) at the most promising of them
+    when it is positive (the level-set iteration makes it exact), else the largest
+    exact value (a closed loop that is zero to the plain solve's precision).
+    """
+    idx = S.promising(w, keep=6)
+    low, exact = S.lower(w[idx])
+    k = int(np.argmax(low))
+    if low[k] > 0:
+        return float(low[k]), float(w[idx[k]]), bool(exact[k])
+    vals = S.exact_many(w[idx])
+    k = int(np.argmax(vals))
+    return float(vals[k]), float(w[idx[k]]), True
 
 
 def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
@@ -494,9 +590,7 @@ def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
     else:
         w_start = np.concatenate([[0.0, np.inf], np.abs(lam.imag), np.abs(lam)])
     w_start = np.unique(w_start)
-    vals, idx = S.best(w_start, keep=6)
-    k = int(np.argmax(vals))
-    g_lb, w_pk = float(vals[k]), float(w_start[idx[k]])
+    g_lb, w_pk, attained = _start(S, w_start)
     if g_lb == 0.0:
         return 0.0, 0.0
     # Normalize the crossing realization to a norm near 1 (a power of 2: exact) and
@@ -511,7 +605,8 @@ def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
     r = rtol / 4.0
     bracket = None
     for _ in range(n + 2):
-        g_new, w_new, br = _level_set(_Scaled(S, f), g_lb / f, w_pk, Hs, r, dt)
+        g_new, w_new, br = _level_set(_Scaled(S, f), g_lb / f, w_pk, Hs, r, dt, attained)
+        attained = True
         if br is not None:
             bracket = br
         g_lb, w_pk = g_new * f, w_new
@@ -548,12 +643,14 @@ class _Scaled:
     def screen(self, points):
         return self.S.resp.screen(points) / self.f
 
-    def exact_many(self, w, below=None):
-        return self.S.exact_many(w, None if below is None else below * self.f) / self.f
+    def exact_many(self, w, below=None, every=False):
+        return self.S.exact_many(w, None if below is None else below * self.f, every) / self.f
 
-    def best(self, w, keep):
-        vals, idx = self.S.best(w, keep)
-        return vals / self.f, idx
+    def promising(self, w, keep):
+        return self.S.promising(w, keep)
+
+    def lower(self, w):
+        return self.S.lower(w) / self.f
 
 
 def _schur_eigs(T):

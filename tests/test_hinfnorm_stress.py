@@ -96,3 +96,23 @@ _FULL = norm_family(fast=False)
 @pytest.mark.parametrize("case", _FULL, ids=[c.name for c in _FULL])
 def test_full_family_matches_hp_reference(case):
     _check(case)
+
+
+def test_ill_conditioned_closed_loop_plain_steps_end_exact():
+    # the sp211 Riccati closed loop (cond(A) ~ 2e8): its plain solves carry error bounds
+    # of 1e-10 relative, so the level-set iteration takes plain lower bounds for its early
+    # steps; the returned norm must still be the exact value at the returned frequency
+    import lmihinf
+    from lmihinf import examples
+
+    from lmihinf._hinfnorm import _Search
+    from lmihinf._freqresp import Response
+
+    CL = lmihinf.hinfsyn(examples.EXAMPLES["sp211"].plant(), method="riccati").closed_loop
+    A, B, C, D = (np.asarray(M, float) for M in (CL.A, CL.B, CL.C, CL.D))
+    low, exact = _Search(Response(A, B, C, D), 0.0).lower(np.array([1.0, 5.0, 9.0]))
+    assert not exact.all()   # the case the plain steps are for
+    g, w = hinfnorm((A, B, C, D))
+    ref, _ = hp_hinfnorm(A, B, C, D)
+    np.testing.assert_allclose(g, ref, rtol=1e-10, atol=0)
+    np.testing.assert_allclose(hp_sigma_max(A, B, C, D, 0.0, w), g, rtol=1e-12, atol=0)
