@@ -382,3 +382,28 @@ def test_stiff_targets_of_issue_13():
         g1 = lmihinf.hinfsyn(P, method="riccati").gamma_opt
         g2 = lmihinf.hinfsyn(Q, method="riccati").gamma_opt
     np.testing.assert_allclose(g2, g1, rtol=1e-8, atol=0)
+
+
+def test_block_triangular_hamiltonian_gives_exactly_zero_solution():
+    # sp211 has a square D21: J_inf = [[A0, G], [0, -A0^T]], whose stable subspace is
+    # [I; 0], so Y_inf = 0 exactly -- what the Schur path followed by Newton's method
+    # reaches only to round-off
+    from lmihinf.riccati import _prepared
+    from lmihinf.riccati._hamiltonian import j_hamiltonian
+    from lmihinf.riccati._ric import _solve_schur, _zero_solution, solve_ham
+
+    N = _prepared(ex.EXAMPLES["sp211"].plant(), S, {})[0]
+    J, Jabs = j_hamiltonian(N.A, N.B1, N.C1, N.C2, N.D11, 2.0 ** 2)
+    n = N.A.shape[0]
+    assert not J[n:, :n].any()
+    Y, why, info = solve_ham(J, S, Jabs)
+    assert why == "ok" and info.get("block_triangular") and not Y.any()
+    Y_schur, why_schur, _ = _solve_schur(J, S, Jabs)
+    assert why_schur == "ok" and np.abs(Y_schur).max() < 1e-6
+    # an unstable A0 has a nonzero stabilizing solution: left to the Schur path
+    Ju = J.copy()
+    Ju[:n, :n] = -J[:n, :n]
+    Ju[n:, n:] = -J[n:, n:]
+    assert _zero_solution(Ju, S) is None
+    Yu, why_u, info_u = solve_ham(Ju, S)
+    assert why_u == "ok" and not info_u.get("block_triangular") and np.abs(Yu).max() > 1e-6

@@ -67,10 +67,37 @@ def solve_ham(Ham, settings, Habs=None):
     n = Ham.shape[0] // 2
     if n == 0:
         return np.zeros((0, 0)), "ok", {"roundoff": 0.0}
+    if not Ham[n:, :n].any():
+        out = _zero_solution(Ham, settings)
+        if out is not None:
+            return out
     X, why, info = _solve_schur(Ham, settings, Habs)
     if X is not None and info["roundoff"] > settings.riccati_psd_rtol * _norm1(X):
         X, info = _refine(Ham, Habs, X, info, settings)
     return X, why, info
+
+
+def _zero_solution(Ham, settings):
+    """``(0, "ok", info)`` when the Hamiltonian ``[[A0, G], [0, -A0^T]]`` has a clearly
+    stable A0, else None (the Schur path decides, and names a failure).
+
+    Its stable invariant subspace is then ``range [I; 0]`` exactly, so ``Ric(H) = 0``.
+    The block is exactly zero whenever D12 (for H_inf) or D21 (for J_inf) is square
+    (:mod:`._hamiltonian`: no ``w1`` columns), e.g. Y_inf of every S/KS design, where the
+    Schur solution is noise that Newton's method refined to 0 at every gamma tested
+    (sp211: a third of the test's time). "Clearly": every eigenvalue of A0 ten times
+    farther from the axis than the Schur path's own axis tolerance.
+    """
+    n = Ham.shape[0] // 2
+    lam = np.linalg.eigvals(Ham[:n, :n])
+    absl = np.abs(lam)
+    hnorm = _norm1(Ham)
+    if not np.all(-lam.real > 10 * (settings.axis_rtol * absl + 100 * _EPS * hnorm)):
+        return None
+    info = {"min_abs_re_rel": float((-lam.real / np.maximum(absl, _EPS * hnorm)).min()),
+            "inertia": (0.0, np.inf), "rcond_U11": 1.0, "asymmetry": 0.0, "roundoff": 0.0,
+            "block_triangular": True}
+    return np.zeros((n, n)), "ok", info
 
 
 def _refine(Ham, Habs, X, info, settings):
