@@ -38,8 +38,10 @@ __all__ = ["j_hamiltonian", "l2_offset"]
 
 
 def j_hamiltonian(A, B1, C1, C2, D11, g2):
-    """``(J, Jabs)``: J_inf of the normalized data at ``gamma^2 = g2`` and the entry-by-entry
-    magnitude of the terms it is formed from (its round-off level, for :mod:`._ric`).
+    """``(J, Jabs)``: J_inf of the normalized data at ``gamma^2 = g2`` and a function that
+    returns the entry-by-entry magnitude of the terms it is formed from (its round-off
+    level, for :mod:`._ric`; formed only on the rare paths that need it: a third of this
+    function's cost, twice per gamma tested).
 
     Shapes: A (n, n), B1 (n, nw), C1 (nz, n), C2 (ny, n), D11 (nz, nw), ``D21 = [0, I]``.
     """
@@ -58,11 +60,15 @@ def j_hamiltonian(A, B1, C1, C2, D11, g2):
     G = Ct.T @ NC - C2.T @ C2
     Q, G = (Q + Q.T) / 2, (G + G.T) / 2
     J = _blocks(Ay.T, G, -Q, -Ay)
-    a = np.abs
-    Ayabs = a(A) + a(B1b) @ a(C2) + a(B1a) @ a(MD) @ a(Ct)
-    Gabs = a(Ct.T) @ a(NC) + a(C2.T) @ a(C2)
-    Qabs = g2 * a(B1a) @ a(MB)
-    return J, _blocks(Ayabs.T, Gabs, Qabs, Ayabs)
+
+    def terms():
+        a = np.abs
+        Ayabs = a(A) + a(B1b) @ a(C2) + a(B1a) @ a(MD) @ a(Ct)
+        Gabs = a(Ct.T) @ a(NC) + a(C2.T) @ a(C2)
+        Qabs = g2 * a(B1a) @ a(MB)
+        return _blocks(Ayabs.T, Gabs, Qabs, Ayabs)
+
+    return J, terms
 
 
 def _blocks(M11, M12, M21, M22):

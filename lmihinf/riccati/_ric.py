@@ -61,8 +61,9 @@ def solve_ham(Ham, settings, Habs=None):
     """Stabilizing solution of the Riccati equation of a Hamiltonian matrix.
 
     Returns ``(X, reason, info)``; ``X`` is None when Ham is not in dom(Ric) and
-    ``reason`` says why. ``Habs`` (optional, the shape of Ham) bounds the magnitudes of
-    the terms Ham was formed from, entry by entry; :func:`reexamine` uses it.
+    ``reason`` says why. ``Habs`` (optional, the shape of Ham, or a function returning
+    it) bounds the magnitudes of the terms Ham was formed from, entry by entry;
+    :func:`reexamine` and the Newton refinement use it.
     """
     n = Ham.shape[0] // 2
     if n == 0:
@@ -89,7 +90,8 @@ def _zero_solution(Ham, settings):
     farther from the axis than the Schur path's own axis tolerance.
     """
     n = Ham.shape[0] // 2
-    lam = np.linalg.eigvals(Ham[:n, :n])
+    A0 = np.ascontiguousarray(Ham[:n, :n])
+    lam = _eigvals_of(A0.shape, A0.tobytes())
     absl = np.abs(lam)
     hnorm = _norm1(Ham)
     if not np.all(-lam.real > 10 * (settings.axis_rtol * absl + 100 * _EPS * hnorm)):
@@ -98,6 +100,17 @@ def _zero_solution(Ham, settings):
             "inertia": (0.0, np.inf), "rcond_U11": 1.0, "asymmetry": 0.0, "roundoff": 0.0,
             "block_triangular": True}
     return np.zeros((n, n)), "ok", info
+
+
+@functools.lru_cache(maxsize=32)
+def _eigvals_of(shape, data):
+    """Eigenvalues of the matrix with these bytes: A0 of a block-triangular Hamiltonian
+    is ``A - B1b C2`` (no ``w1`` columns), the same at every gamma of a search, so a
+    plant whose A0 is not stable (sgc97_ex7) pays for its eigenvalues once, not once per
+    gamma."""
+    lam = np.linalg.eigvals(np.frombuffer(data).reshape(shape))
+    lam.setflags(write=False)
+    return lam
 
 
 def _refine(Ham, Habs, X, info, settings):
@@ -110,7 +123,7 @@ def _refine(Ham, Habs, X, info, settings):
     (:mod:`._newton`) removes that noise; its own error level replaces the Schur one. The
     Schur solution is kept when Newton does not converge to a stabilizing solution.
     """
-    out = newton_stabilizing(Ham, Habs, X, settings)
+    out = newton_stabilizing(Ham, _terms(Habs), X, settings)
     if out is None:
         return X, info
     X, ninfo = out
@@ -175,6 +188,11 @@ def _solve_schur(Ham, settings, Habs):
     return (X + X.T) / 2, "ok", info
 
 
+def _terms(Habs):
+    """The entry-by-entry bound ``Habs`` of :func:`solve_ham` as an array (or None)."""
+    return Habs() if callable(Habs) else Habs
+
+
 def _norm1(M):
     """``np.linalg.norm(M, 1)`` (the largest column sum) of a non-empty matrix, without its
     dispatch."""
@@ -226,6 +244,7 @@ def reexamine(schur, floor):
     Returns the larger of ``floor`` and that level (in the units of X).
     """
     T, U, d, Habs = schur
+    Habs = _terms(Habs)
     n = T.shape[0] // 2
     T11, T22 = T[:n, :n], T[n:, n:]
     try:
