@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from ._balance import balance_exact
+from ._balance import exact_scaling, scaled
 from ._norms import norm2
 
 from ._settings import DEFAULT_SETTINGS
@@ -168,18 +168,19 @@ def _ormqr(qr, tau, C, side, trans):
     return cq
 
 
-def _balanced(A, B, C):
+def _balanced(A, B, C, s=None):
     """Diagonal state scaling (gebal on A, powers of 2: exact) of ``(A, B, C)``, if it helps.
 
     Controllability, observability and invariant zeros are invariant under a state
     similarity; the scaling makes the relative rank decisions meaningful for badly scaled
     data (e.g. COMPleib's PAS or AC10, where ||A|| ~ 1e5 comes from a few entries). It is
     kept only if it does not enlarge ``[[A, B], [C, 0]]``: without permutation, gebal can
-    blow up a reducible A or push the scale into B and C (COMPleib's TF2).
+    blow up a reducible A or push the scale into B and C (COMPleib's TF2). ``s``: A's
+    scaling (:func:`lmihinf._balance.exact_scaling`) when already known.
     """
     if A.shape[0] == 0:
         return A, B, C
-    Ab, Bb, Cb = balance_exact(A, B, C)
+    Ab, Bb, Cb = scaled(exact_scaling(A) if s is None else s, A, B, C)
 
     def size(a, b, c):
         return max(_norm1(a), _norm1(b), _norm1(c))
@@ -233,6 +234,21 @@ def _rank_margin(pencils, b):
     return max(_pencil_rel_smin(*p, b) for p in pencils)
 
 
+class _Pencils:
+    """The given and the block-scaled pencil of a zero test, the latter formed on first
+    need (most plants have no zero near the boundary, and then no rank margin is taken)."""
+
+    def __init__(self, A, B, C, D):
+        self.given = (A, B, C, D)
+        self._both = None
+
+    def margin(self, b):
+        """:func:`_rank_margin` of both pencils at ``b``."""
+        if self._both is None:
+            self._both = (self.given, _block_scaled(*self.given))
+        return _rank_margin(self._both, b)
+
+
 def _nearest(z, i, b):
     """Whether ``z[i]`` is (within a factor 10) the zero nearest to the boundary point
     ``b``: the pencil's rank at ``b`` then speaks of it, not of a neighbour that is much
@@ -271,7 +287,7 @@ def _normal_rank_deficient(A, B, C, D, rank_rtol):
     return True
 
 
-def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
+def invariant_zeros(A, B, C, D, rank_rtol=1e-9, scale=None):
     """Invariant zeros of ``(A, B, C, D)``: where ``[[A - s I, B], [C, D]]`` loses rank.
 
     Square pencils: the finite generalized eigenvalues. Tall (or, transposed, wide)
@@ -280,6 +296,8 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
     candidate is kept where its eigenvector also annihilates the dropped rows (relative
     residual below sqrt(eps), which also admits double zeros split by round-off). One QZ
     with eigenvectors: O((n + m)^3) for any number of zeros.
+
+    ``scale``: the spectral norm of ``[[A, B], [C, D]]`` when the caller has it.
 
     Returns
     -------
@@ -296,7 +314,8 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
         m, p = p, m
     if _normal_rank_deficient(A, B, C, D, rank_rtol):
         return np.zeros(0, complex), True
-    scale = max(_scale(np.block([[A, B], [C, D]])), np.finfo(float).tiny)
+    if scale is None:
+        scale = max(_scale(np.block([[A, B], [C, D]])), np.finfo(float).tiny)
     N = np.zeros((n + m, n + m))
     N[:n, :n] = np.eye(n)
     if p == m:
@@ -527,17 +546,18 @@ def check_assumptions(P, settings=None):
     dt = P.dt
     boundary = "unit circle" if dt > 0 else "imaginary axis"
     scale_A = max(_scale(A), np.finfo(float).tiny)
+    s_A = exact_scaling(A) if A.shape[0] else None   # one balancing of A for every item
     items = []
 
     items.append(_mode_item(
         "stabilizable", "(A, B2) stabilizable",
         "every unstable or marginal mode of the plant can be moved by the control input u",
-        *_balanced(A, B2, np.zeros((0, A.shape[0])))[:2], dt, scale_A, settings,
+        *_balanced(A, B2, np.zeros((0, A.shape[0])), s_A)[:2], dt, scale_A, settings,
         "uncontrollable", "controllable"))
     items.append(_mode_item(
         "detectable", "(C2, A) detectable",
         "every unstable or marginal mode of the plant shows in the measurement y",
-        *(M.T for M in _balanced(A, np.zeros((A.shape[0], 0)), C2)[::2]), dt, scale_A, settings,
+        *(M.T for M in _balanced(A, np.zeros((A.shape[0], 0)), C2, s_A)[::2]), dt, scale_A, settings,
         "unobservable", "observable"))
 
     dscale = max(_scale(P.D11, D12, D21, P.D22), np.finfo(float).tiny)
@@ -567,8 +587,9 @@ def check_assumptions(P, settings=None):
          "the disturbance-to-measurement channel has no zero on the stability boundary, "
          "where w would be invisible to y"),
     ):
-        Aa, Bb, Cc = _balanced(Aa, Bb, Cc)
-        z, deficient = invariant_zeros(Aa, Bb, Cc, Dd, settings.rank_rtol)
+        Aa, Bb, Cc = _balanced(Aa, Bb, Cc, s_A)
+        pscale = max(_scale(np.block([[Aa, Bb], [Cc, Dd]])), np.finfo(float).tiny)
+        z, deficient = invariant_zeros(Aa, Bb, Cc, Dd, settings.rank_rtol, scale=pscale)
         if deficient:
             items.append(AssumptionItem(
                 key, name, False, meaning,
@@ -576,7 +597,6 @@ def check_assumptions(P, settings=None):
                 "deficient): every boundary point is a zero",
                 {"zeros": z, "boundary_zeros": z, "normal_rank_deficient": True}))
             continue
-        pscale = max(_scale(np.block([[Aa, Bb], [Cc, Dd]])), np.finfo(float).tiny)
         # On the boundary: relatively close to it (axis_rtol), or the pencil is singular at
         # the nearest boundary point at the data's precision. The latter decides zeros at
         # (or computed near) s = 0 / z = 1 and multiple zeros, which round-off splits by
@@ -585,15 +605,15 @@ def check_assumptions(P, settings=None):
         # boundary zero (a stiff but regular problem).
         near = _on_boundary(z, dt, settings) if z.size else np.zeros(0, bool)
         dtol = _data_tol(Aa.shape[0] + Bb.shape[1] + Cc.shape[0])
-        pencils = ((Aa, Bb, Cc, Dd), _block_scaled(Aa, Bb, Cc, Dd))
+        pencils = _Pencils(Aa, Bb, Cc, Dd)
         for i, zi in enumerate(z):
             b = _project_to_boundary(zi, dt)
             if not near[i] and abs(zi - b) <= 1e-6 * (pscale + abs(zi)) and _nearest(z, i, b):
-                near[i] = _rank_margin(pencils, b) <= dtol
+                near[i] = pencils.margin(b) <= dtol
         on = z[near] if z.size else z
         if on.size:
             # how marginal the decision is: the pencil's relative rank margin on the boundary
-            margin = min(_rank_margin(pencils, _project_to_boundary(zi, dt)) for zi in on)
+            margin = min(pencils.margin(_project_to_boundary(zi, dt)) for zi in on)
             details = (f"zero(s) on the {boundary}: {_fmt_list(on)} (smallest relative singular "
                        f"value of the pencil there: {margin:.1e})")
         elif z.size:

@@ -14,7 +14,7 @@ per gamma).
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["matrix_balance", "balance_exact"]
+__all__ = ["matrix_balance", "balance_exact", "exact_scaling", "scaled"]
 
 
 def matrix_balance(A, permute=False, separate=True, **kwargs):
@@ -49,7 +49,16 @@ def balance_exact(A, B=None, C=None):
     transfer function, and norms that do not depend on the data's choice of state units.
     ``B`` and ``C`` may be None (returned as None).
     """
+    return scaled(exact_scaling(A), A, B, C)
+
+
+def exact_scaling(A):
+    """The powers of 2 ``s`` of :func:`balance_exact` (``A_b = diag(s)^{-1} A diag(s)``)."""
     _, (s, _) = matrix_balance(A, permute=False, separate=True)
-    s = 2.0 ** np.round(np.log2(s))
+    return 2.0 ** np.round(np.log2(s))
+
+
+def scaled(s, A, B=None, C=None):
+    """``(A, B, C)`` under the diagonal similarity ``diag(s)`` (:func:`balance_exact`)."""
     return ((A * s[None, :]) / s[:, None], None if B is None else B / s[:, None],
             None if C is None else C * s[None, :])
