@@ -93,6 +93,7 @@ import scipy.linalg as sla
 from ._balance import balance_exact
 from ._freqresp import Response
 from ._norms import norm2
+from ._small import eigvalsh, solve
 
 __all__ = ["hinfnorm_data", "is_stable_data"]
 
@@ -157,14 +158,16 @@ def _hamiltonian(A, B, C, D, gamma):
     """
     m = B.shape[1]
     R = D.T @ D - gamma ** 2 * np.eye(m)
-    ev = np.linalg.eigvalsh(R)
+    ev = eigvalsh(R)
     if ev.size and np.abs(ev).max() > 1e4 * np.abs(ev).min():
         return None
-    X = np.linalg.solve(R, np.hstack([D.T @ C, B.T]))  # R^{-1} [D^T C, B^T]
+    X = solve(R, np.hstack([D.T @ C, B.T]))  # R^{-1} [D^T C, B^T]
     n = A.shape[0]
     RDC, RB = X[:, :n], X[:, n:]
     F = A - B @ RDC
-    return np.block([[F, -B @ RB], [-(C.T @ C - C.T @ D @ RDC), -F.T]])
+    H = np.empty((2 * n, 2 * n))
+    H[:n, :n], H[:n, n:], H[n:, :n], H[n:, n:] = F, -B @ RB, -(C.T @ C - C.T @ D @ RDC), -F.T
+    return H
 
 
 def _crossings(A, B, C, D, gamma, dt):
@@ -201,7 +204,10 @@ def _points(w, dt):
     w = np.asarray(w, float)
     if dt > 0:
         return np.exp(1j * w)
-    return np.array([np.inf if np.isinf(x) else 1j * x for x in w], dtype=complex)
+    p = np.empty(w.shape, complex)
+    p.real, p.imag = 0.0, w
+    p[np.isinf(w)] = np.inf   # s = infinity itself, not 0 + inf j
+    return p
 
 
 def _parabola_gain(pts, even=(), lo=-np.inf, hi=np.inf):
