@@ -46,12 +46,13 @@ ISBN 0-13-456567-3.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
 
-from ._balance import balance_exact
+from ._balance import exact_scaling, scaled
 from ._norms import norm2
 
 from ._settings import DEFAULT_SETTINGS
@@ -137,11 +138,25 @@ def uncontrollable_modes(A, B, rtol):
         # Q = Householder basis whose first r columns span range(B) (those of U[:, :r]),
         # applied as r reflectors (LAPACK ormqr): O(n^2 r) per step, O(n^3) in all --
         # not a dense n x n similarity per step (O(n^4) for few inputs)
-        qr, tau = sla.qr(U[:, :r], mode="raw")[0]
+        qr, tau = _geqrf(U[:, :r])
         QtA = _ormqr(qr, tau, Acur, "L", "T")
         T = _ormqr(qr, tau, QtA, "R", "N")
         Acur, Bcur = T[r:, r:], T[r:, :r]
     return np.linalg.eigvals(Acur) if Acur.shape[0] else np.zeros(0, complex)
+
+
+def _geqrf(M):
+    """Householder QR of ``M`` as reflectors ``(qr, tau)`` (LAPACK dgeqrf, what
+    ``scipy.linalg.qr(M, mode="raw")`` returns, without its checks and workspace query)."""
+    qr, tau, _, info = sla.lapack.dgeqrf(M, lwork=max(1, 64 * M.shape[1]))
+    if info != 0:  # pragma: no cover - argument errors only
+        raise np.linalg.LinAlgError(f"dgeqrf failed (info {info})")
+    return qr, tau
+
+
+def _norm1(M):
+    """``np.linalg.norm(M, 1)`` (0.0 for an empty M), without its dispatch."""
+    return float(np.abs(M).sum(axis=0).max()) if M.size else 0.0
 
 
 def _ormqr(qr, tau, C, side, trans):
@@ -153,22 +168,22 @@ def _ormqr(qr, tau, C, side, trans):
     return cq
 
 
-def _balanced(A, B, C):
+def _balanced(A, B, C, s=None):
     """Diagonal state scaling (gebal on A, powers of 2: exact) of ``(A, B, C)``, if it helps.
 
     Controllability, observability and invariant zeros are invariant under a state
     similarity; the scaling makes the relative rank decisions meaningful for badly scaled
     data (e.g. COMPleib's PAS or AC10, where ||A|| ~ 1e5 comes from a few entries). It is
     kept only if it does not enlarge ``[[A, B], [C, 0]]``: without permutation, gebal can
-    blow up a reducible A or push the scale into B and C (COMPleib's TF2).
+    blow up a reducible A or push the scale into B and C (COMPleib's TF2). ``s``: A's
+    scaling (:func:`lmihinf._balance.exact_scaling`) when already known.
     """
     if A.shape[0] == 0:
         return A, B, C
-    Ab, Bb, Cb = balance_exact(A, B, C)
+    Ab, Bb, Cb = scaled(exact_scaling(A) if s is None else s, A, B, C)
 
     def size(a, b, c):
-        return max(np.linalg.norm(a, 1), np.linalg.norm(b, 1) if b.size else 0.0,
-                   np.linalg.norm(c, 1) if c.size else 0.0)
+        return max(_norm1(a), _norm1(b), _norm1(c))
 
     if size(Ab, Bb, Cb) > size(A, B, C):
         return A, B, C
@@ -176,7 +191,7 @@ def _balanced(A, B, C):
 
 
 def _square_pencil_zeros(M, N, scale):
-    alpha, beta = sla.eig(M, N, right=False, homogeneous_eigvals=True)
+    alpha, beta = sla.eig(M, N, right=False, homogeneous_eigvals=True, check_finite=False)
     # Generalized eigenvalues beyond 1e8 times the data scale are the pencil's infinite
     # eigenvalues as QZ returns them (|beta| at round-off level).
     finite = np.abs(beta) * 1e8 * max(scale, np.finfo(float).tiny) > np.abs(alpha)
@@ -196,12 +211,12 @@ def _block_scaled(A, B, C, D):
     similarity of a sampled weight, tests/stress_synthesis.py) makes the whole pencil's
     round-off level 1e2 times A's, and a zero 1e-9 inside the unit circle, resolved by
     the data to 1e-13, looked as if it were on the circle (see :func:`_rank_margin`)."""
-    na = np.linalg.norm(A, 2) if A.size else 0.0
+    na = norm2(A)
     if not na > 0:
         return A, B, C, D
 
     def power(M):
-        nm = np.linalg.norm(M, 2) if M.size else 0.0
+        nm = norm2(M)
         return 2.0 ** np.round(np.log2(nm / na)) if nm > 0 else 1.0
 
     beta, c = power(B), power(C)
@@ -217,6 +232,21 @@ def _rank_margin(pencils, b):
     singular, tests/stress_synthesis.py's lag1/A=1e-06/W1/lead members; the given one
     alone a zero 1e-9 inside the unit circle, lag2/A=1e-08/W1/lead/dt=0.01/similar.)"""
     return max(_pencil_rel_smin(*p, b) for p in pencils)
+
+
+class _Pencils:
+    """The given and the block-scaled pencil of a zero test, the latter formed on first
+    need (most plants have no zero near the boundary, and then no rank margin is taken)."""
+
+    def __init__(self, A, B, C, D):
+        self.given = (A, B, C, D)
+        self._both = None
+
+    def margin(self, b):
+        """:func:`_rank_margin` of both pencils at ``b``."""
+        if self._both is None:
+            self._both = (self.given, _block_scaled(*self.given))
+        return _rank_margin(self._both, b)
 
 
 def _nearest(z, i, b):
@@ -257,7 +287,7 @@ def _normal_rank_deficient(A, B, C, D, rank_rtol):
     return True
 
 
-def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
+def invariant_zeros(A, B, C, D, rank_rtol=1e-9, scale=None):
     """Invariant zeros of ``(A, B, C, D)``: where ``[[A - s I, B], [C, D]]`` loses rank.
 
     Square pencils: the finite generalized eigenvalues. Tall (or, transposed, wide)
@@ -266,6 +296,8 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
     candidate is kept where its eigenvector also annihilates the dropped rows (relative
     residual below sqrt(eps), which also admits double zeros split by round-off). One QZ
     with eigenvectors: O((n + m)^3) for any number of zeros.
+
+    ``scale``: the spectral norm of ``[[A, B], [C, D]]`` when the caller has it.
 
     Returns
     -------
@@ -282,13 +314,13 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
         m, p = p, m
     if _normal_rank_deficient(A, B, C, D, rank_rtol):
         return np.zeros(0, complex), True
-    scale = max(_scale(np.block([[A, B], [C, D]])), np.finfo(float).tiny)
+    if scale is None:
+        scale = max(_scale(np.block([[A, B], [C, D]])), np.finfo(float).tiny)
     N = np.zeros((n + m, n + m))
     N[:n, :n] = np.eye(n)
     if p == m:
         return _square_pencil_zeros(np.block([[A, B], [C, D]]), N, scale), False
-    rng = np.random.default_rng(20240613)  # fixed: reports must be reproducible
-    Q, _ = np.linalg.qr(rng.standard_normal((p, p)))
+    Q = _compression(p)
     Qm, Qp = Q[:, :m], Q[:, m:]
     Cm, Dm = Qm.T @ C, Qm.T @ D
     if np.linalg.cond(Dm) < 1e6:
@@ -296,11 +328,11 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
         # case): its zeros are the eigenvalues of A - B Dm^{-1} Cm, a standard eigenproblem
         # (Hessenberg QR, several times cheaper than QZ on the (n + m) pencil)
         G = np.linalg.solve(Dm, Cm)
-        cand, Vx = sla.eig(A - B @ G)
+        cand, Vx = sla.eig(A - B @ G, check_finite=False)
         V = np.vstack([Vx, -G @ Vx])
     else:
         M = np.block([[A, B], [Cm, Dm]])
-        (alpha, beta), V = sla.eig(M, N, right=True, homogeneous_eigvals=True)
+        (alpha, beta), V = sla.eig(M, N, right=True, homogeneous_eigvals=True, check_finite=False)
         finite = np.abs(beta) * 1e8 * scale > np.abs(alpha)
         cand, V = alpha[finite] / beta[finite], V[:, finite]
     # A candidate is a zero of the tall pencil when its eigenvector v of the compressed
@@ -314,6 +346,16 @@ def invariant_zeros(A, B, C, D, rank_rtol=1e-9):
     res = np.linalg.norm(Qp.T @ (CD @ V), axis=0)
     ref = max(norm2(CD), np.finfo(float).tiny) * np.linalg.norm(V, axis=0)
     return cand[res <= np.sqrt(_EPS) * ref], False
+
+
+@functools.lru_cache(maxsize=64)
+def _compression(p):
+    """The fixed random orthonormal p x p matrix of the row compression (reports must be
+    reproducible; built once per size)."""
+    rng = np.random.default_rng(20240613)
+    Q, _ = np.linalg.qr(rng.standard_normal((p, p)))
+    Q.setflags(write=False)
+    return Q
 
 
 @dataclass(frozen=True)
@@ -468,7 +510,7 @@ def _snapped(modes, lam, scale):
 
 def _mode_item(key, name, meaning, A, B, dt, scale, settings, what, good):
     # one eigendecomposition for the PBH test and the reported values
-    lam, W = sla.eig(A, left=True, right=False) if A.shape[0] else (np.zeros(0, complex), None)
+    lam, W = sla.eig(A, left=True, right=False, check_finite=False) if A.shape[0] else (np.zeros(0, complex), None)
     modes_unc = _snapped(uncontrollable_modes(A, B, settings.rank_rtol), lam, scale)
     bad = modes_unc[_on_or_beyond_boundary(modes_unc, dt, scale, settings)] if modes_unc.size else modes_unc
     extra = [x for x in _pbh_failures(A, B, lam, W, dt, scale, settings)
@@ -504,17 +546,18 @@ def check_assumptions(P, settings=None):
     dt = P.dt
     boundary = "unit circle" if dt > 0 else "imaginary axis"
     scale_A = max(_scale(A), np.finfo(float).tiny)
+    s_A = exact_scaling(A) if A.shape[0] else None   # one balancing of A for every item
     items = []
 
     items.append(_mode_item(
         "stabilizable", "(A, B2) stabilizable",
         "every unstable or marginal mode of the plant can be moved by the control input u",
-        *_balanced(A, B2, np.zeros((0, A.shape[0])))[:2], dt, scale_A, settings,
+        *_balanced(A, B2, np.zeros((0, A.shape[0])), s_A)[:2], dt, scale_A, settings,
         "uncontrollable", "controllable"))
     items.append(_mode_item(
         "detectable", "(C2, A) detectable",
         "every unstable or marginal mode of the plant shows in the measurement y",
-        *(M.T for M in _balanced(A, np.zeros((A.shape[0], 0)), C2)[::2]), dt, scale_A, settings,
+        *(M.T for M in _balanced(A, np.zeros((A.shape[0], 0)), C2, s_A)[::2]), dt, scale_A, settings,
         "unobservable", "observable"))
 
     dscale = max(_scale(P.D11, D12, D21, P.D22), np.finfo(float).tiny)
@@ -544,8 +587,9 @@ def check_assumptions(P, settings=None):
          "the disturbance-to-measurement channel has no zero on the stability boundary, "
          "where w would be invisible to y"),
     ):
-        Aa, Bb, Cc = _balanced(Aa, Bb, Cc)
-        z, deficient = invariant_zeros(Aa, Bb, Cc, Dd, settings.rank_rtol)
+        Aa, Bb, Cc = _balanced(Aa, Bb, Cc, s_A)
+        pscale = max(_scale(np.block([[Aa, Bb], [Cc, Dd]])), np.finfo(float).tiny)
+        z, deficient = invariant_zeros(Aa, Bb, Cc, Dd, settings.rank_rtol, scale=pscale)
         if deficient:
             items.append(AssumptionItem(
                 key, name, False, meaning,
@@ -553,7 +597,6 @@ def check_assumptions(P, settings=None):
                 "deficient): every boundary point is a zero",
                 {"zeros": z, "boundary_zeros": z, "normal_rank_deficient": True}))
             continue
-        pscale = max(_scale(np.block([[Aa, Bb], [Cc, Dd]])), np.finfo(float).tiny)
         # On the boundary: relatively close to it (axis_rtol), or the pencil is singular at
         # the nearest boundary point at the data's precision. The latter decides zeros at
         # (or computed near) s = 0 / z = 1 and multiple zeros, which round-off splits by
@@ -562,15 +605,15 @@ def check_assumptions(P, settings=None):
         # boundary zero (a stiff but regular problem).
         near = _on_boundary(z, dt, settings) if z.size else np.zeros(0, bool)
         dtol = _data_tol(Aa.shape[0] + Bb.shape[1] + Cc.shape[0])
-        pencils = ((Aa, Bb, Cc, Dd), _block_scaled(Aa, Bb, Cc, Dd))
+        pencils = _Pencils(Aa, Bb, Cc, Dd)
         for i, zi in enumerate(z):
             b = _project_to_boundary(zi, dt)
             if not near[i] and abs(zi - b) <= 1e-6 * (pscale + abs(zi)) and _nearest(z, i, b):
-                near[i] = _rank_margin(pencils, b) <= dtol
+                near[i] = pencils.margin(b) <= dtol
         on = z[near] if z.size else z
         if on.size:
             # how marginal the decision is: the pencil's relative rank margin on the boundary
-            margin = min(_rank_margin(pencils, _project_to_boundary(zi, dt)) for zi in on)
+            margin = min(pencils.margin(_project_to_boundary(zi, dt)) for zi in on)
             details = (f"zero(s) on the {boundary}: {_fmt_list(on)} (smallest relative singular "
                        f"value of the pencil there: {margin:.1e})")
         elif z.size:

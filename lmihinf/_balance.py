@@ -14,7 +14,7 @@ per gamma).
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["matrix_balance", "balance_exact"]
+__all__ = ["matrix_balance", "balance_exact", "exact_scaling", "scaled"]
 
 
 def matrix_balance(A, permute=False, separate=True, **kwargs):
@@ -31,7 +31,8 @@ def matrix_balance(A, permute=False, separate=True, **kwargs):
     n = A.shape[0]
     if n == 0:
         return A.astype(float), (np.ones(0), np.arange(0))
-    gebal, = sla.get_lapack_funcs(("gebal",), (A,))
+    # the float64 driver without get_lapack_funcs' type dispatch (a third of the call)
+    gebal = sla.lapack.dgebal if A.dtype == np.float64 else sla.get_lapack_funcs(("gebal",), (A,))[0]
     B, lo, hi, ps, info = gebal(A, scale=1, permute=0)
     if info < 0:
         raise ValueError(f"xGEBAL: illegal value in argument number {-info}")
@@ -48,7 +49,16 @@ def balance_exact(A, B=None, C=None):
     transfer function, and norms that do not depend on the data's choice of state units.
     ``B`` and ``C`` may be None (returned as None).
     """
+    return scaled(exact_scaling(A), A, B, C)
+
+
+def exact_scaling(A):
+    """The powers of 2 ``s`` of :func:`balance_exact` (``A_b = diag(s)^{-1} A diag(s)``)."""
     _, (s, _) = matrix_balance(A, permute=False, separate=True)
-    s = 2.0 ** np.round(np.log2(s))
+    return 2.0 ** np.round(np.log2(s))
+
+
+def scaled(s, A, B=None, C=None):
+    """``(A, B, C)`` under the diagonal similarity ``diag(s)`` (:func:`balance_exact`)."""
     return ((A * s[None, :]) / s[:, None], None if B is None else B / s[:, None],
             None if C is None else C * s[None, :])

@@ -30,12 +30,14 @@ import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
 from .._norms import norm2
+from .._small import eigh, eigvalsh
 from ._hamiltonian import j_hamiltonian
 from ._newton import newton_stabilizing
 
 __all__ = ["Feasibility", "feasibility", "gains", "solve_ham", "reexamine"]
 
 _EPS = np.finfo(float).eps
+_TINY = np.finfo(float).tiny
 
 
 @dataclass
@@ -59,16 +61,56 @@ def solve_ham(Ham, settings, Habs=None):
     """Stabilizing solution of the Riccati equation of a Hamiltonian matrix.
 
     Returns ``(X, reason, info)``; ``X`` is None when Ham is not in dom(Ric) and
-    ``reason`` says why. ``Habs`` (optional, the shape of Ham) bounds the magnitudes of
-    the terms Ham was formed from, entry by entry; :func:`reexamine` uses it.
+    ``reason`` says why. ``Habs`` (optional, the shape of Ham, or a function returning
+    it) bounds the magnitudes of the terms Ham was formed from, entry by entry;
+    :func:`reexamine` and the Newton refinement use it.
     """
     n = Ham.shape[0] // 2
     if n == 0:
         return np.zeros((0, 0)), "ok", {"roundoff": 0.0}
+    if not Ham[n:, :n].any():
+        out = _zero_solution(Ham, settings)
+        if out is not None:
+            return out
     X, why, info = _solve_schur(Ham, settings, Habs)
-    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * np.linalg.norm(X, 1):
+    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * _norm1(X):
         X, info = _refine(Ham, Habs, X, info, settings)
     return X, why, info
+
+
+def _zero_solution(Ham, settings):
+    """``(0, "ok", info)`` when the Hamiltonian ``[[A0, G], [0, -A0^T]]`` has a clearly
+    stable A0, else None (the Schur path decides, and names a failure).
+
+    Its stable invariant subspace is then ``range [I; 0]`` exactly, so ``Ric(H) = 0``.
+    The block is exactly zero whenever D12 (for H_inf) or D21 (for J_inf) is square
+    (:mod:`._hamiltonian`: no ``w1`` columns), e.g. Y_inf of every S/KS design, where the
+    Schur solution is noise that Newton's method refined to 0 at every gamma tested
+    (sp211: a third of the test's time). "Clearly": every eigenvalue of A0 ten times
+    farther from the axis than the Schur path's own axis tolerance.
+    """
+    n = Ham.shape[0] // 2
+    A0 = np.ascontiguousarray(Ham[:n, :n])
+    lam = _eigvals_of(A0.shape, A0.tobytes())
+    absl = np.abs(lam)
+    hnorm = _norm1(Ham)
+    if not np.all(-lam.real > 10 * (settings.axis_rtol * absl + 100 * _EPS * hnorm)):
+        return None
+    info = {"min_abs_re_rel": float((-lam.real / np.maximum(absl, _EPS * hnorm)).min()),
+            "inertia": (0.0, np.inf), "rcond_U11": 1.0, "asymmetry": 0.0, "roundoff": 0.0,
+            "block_triangular": True}
+    return np.zeros((n, n)), "ok", info
+
+
+@functools.lru_cache(maxsize=32)
+def _eigvals_of(shape, data):
+    """Eigenvalues of the matrix with these bytes: A0 of a block-triangular Hamiltonian
+    is ``A - B1b C2`` (no ``w1`` columns), the same at every gamma of a search, so a
+    plant whose A0 is not stable (sgc97_ex7) pays for its eigenvalues once, not once per
+    gamma."""
+    lam = np.linalg.eigvals(np.frombuffer(data).reshape(shape))
+    lam.setflags(write=False)
+    return lam
 
 
 def _refine(Ham, Habs, X, info, settings):
@@ -81,7 +123,7 @@ def _refine(Ham, Habs, X, info, settings):
     (:mod:`._newton`) removes that noise; its own error level replaces the Schur one. The
     Schur solution is kept when Newton does not converge to a stabilizing solution.
     """
-    out = newton_stabilizing(Ham, Habs, X, settings)
+    out = newton_stabilizing(Ham, _terms(Habs), X, settings)
     if out is None:
         return X, info
     X, ninfo = out
@@ -146,6 +188,11 @@ def _solve_schur(Ham, settings, Habs):
     return (X + X.T) / 2, "ok", info
 
 
+def _terms(Habs):
+    """The entry-by-entry bound ``Habs`` of :func:`solve_ham` as an array (or None)."""
+    return Habs() if callable(Habs) else Habs
+
+
 def _norm1(M):
     """``np.linalg.norm(M, 1)`` (the largest column sum) of a non-empty matrix, without its
     dispatch."""
@@ -197,6 +244,7 @@ def reexamine(schur, floor):
     Returns the larger of ``floor`` and that level (in the units of X).
     """
     T, U, d, Habs = schur
+    Habs = _terms(Habs)
     n = T.shape[0] // 2
     T11, T22 = T[:n, :n], T[n:, n:]
     try:
@@ -237,7 +285,7 @@ def _subspace_inertia(U, d):
     n = U.shape[0] // 2
     Ub = U * d[:, None]
     M = Ub[:n, :n].T @ Ub[n:, :n]
-    ev = np.linalg.eigvalsh((M + M.T) / 2)
+    ev = eigvalsh((M + M.T) / 2)
     # relative to the size of the product's terms, not to M itself (X = 0: M is noise)
     scale = norm2(np.abs(Ub[:n, :n].T) @ np.abs(Ub[n:, :n])) if n else 0.0
     if not scale > 0:
@@ -258,11 +306,11 @@ def _sign_resolved(info):
 
 def _psd_fails(X, floor, settings):
     """True when X has an eigenvalue below -(riccati_psd_rtol ||X|| + round-off level)."""
-    ev = np.linalg.eigvalsh(X)
+    ev = eigvalsh(X)
     if not ev.size:
         return False, 0.0
-    nrm = float(np.max(np.abs(ev)))
-    rel = float(ev[0] / max(nrm, floor, np.finfo(float).tiny))
+    nrm = float(max(-ev[0], ev[-1]))   # the largest |eigenvalue| (ev ascending)
+    rel = float(ev[0] / max(nrm, floor, _TINY))
     return bool(ev[0] < -(settings.riccati_psd_rtol * nrm + floor)), rel
 
 
@@ -321,9 +369,9 @@ def feasibility(N, gamma, settings):
     if bad:
         return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
     # rho(X Y) from the symmetric product Y^{1/2} X Y^{1/2} (X, Y >= 0)
-    ev, V = np.linalg.eigh(Y)
+    ev, V = eigh(Y)
     Rh = V * np.sqrt(np.clip(ev, 0.0, None))[None, :]
-    rho = float(np.linalg.eigvalsh(Rh.T @ X @ Rh).max()) if n else 0.0
+    rho = float(eigvalsh(Rh.T @ X @ Rh)[-1]) if n else 0.0
     margins["rho_XY_over_gamma2"] = rho / g2
     if not rho < g2:
         return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
