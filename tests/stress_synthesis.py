@@ -38,7 +38,8 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-__all__ = ["Member", "members", "fast_members", "singular_members", "build_plant", "reference_gamma",
+__all__ = ["Member", "members", "fast_members", "singular_members", "unresolved_boundary_pole",
+           "build_plant", "reference_gamma",
            "closed_loop", "hp_norm", "RefResult", "NoReference"]
 
 # G(s): name -> (num, den)
@@ -105,6 +106,28 @@ def singular_members():
     double weight pole 5e-11 inside the unit circle, which round-off splits by ~1e-8 (the
     square root of eps): neither SLICOT nor lmihinf can tell it from a pole on the circle."""
     return [Member("lag1", 1e-8, True, "lead", "SKS", 1e-3, "similar")]
+
+
+def unresolved_boundary_pole(m):
+    """True when the member's weight pole is closer to the stability boundary than double
+    precision resolves a pole of its multiplicity (a closed form, not lmihinf's test).
+
+    A defective eigenvalue of multiplicity ``k`` moves by ``(kappa eps)^(1/k)`` under a
+    perturbation of the data of ``kappa eps`` (``kappa`` = 1 as built, the similarity's
+    condition number 1e2 for the "similar" realization): a double pole (W1^2) within
+    ``sqrt(kappa eps)`` of z = 1 -- or, continuous, within that fraction of the plant's
+    fastest pole of s = 0 -- is on the boundary for any double-precision method, and
+    a method resting on the boundary assumption may refuse it (the singular_members
+    case is the extreme one). Simple weight poles (W1) are always resolved.
+    """
+    k = 2 if m.squared else 1
+    resolution = ((1e2 if m.realization == "similar" else 1.0) * np.finfo(float).eps) ** (1.0 / k)
+    wb = _WB[m.g]
+    if m.dt > 0:
+        distance = -math.expm1(-wb * m.A * m.dt)
+    else:
+        distance = wb * m.A / max(np.max(np.abs(np.roots(_PLANTS[m.g][1]))), wb, 1.0)
+    return distance < resolution
 
 
 def _tf(num, den):
@@ -278,6 +301,10 @@ def reference_gamma(plant, rtol=1e-10, start=None, dps=30, max_iter=80):
         g *= 2.0
     if hi is None:
         raise NoReference("no builder reached any level up to 2^60 times the start")
+    if hi <= lo:
+        # the controller accepted at g has a norm below the last level refused (the
+        # builders are not monotone in gamma): that refusal bounds nothing, search below
+        lo = 0.0
     if lo == 0.0:
         g = hi
         for _ in range(60):

@@ -251,6 +251,32 @@ def test_region_design_falls_back_when_the_strict_sdp_has_no_point(monkeypatch):
     assert a["value"] <= b["value"] * (1 + 5e-4) and a["bound"] <= b["bound"] * 1.03
 
 
+def test_region_design_restarts_from_the_engine_certificates(monkeypatch):
+    """When the strict SDP from the Riccati start gives no point, the strict SDP is solved
+    again from the engine's SDP certificates (the modal damping plant needs it) before
+    the two-SDP path: one more 'strict' solve, a verified design, the switch in the stats."""
+    import lmihinf.lmi._mixed as mixed
+
+    region, inside = CONTINUOUS[1]
+    P = examples.random_plant(3, 2, 1, 2, 1, rng=11)
+    real = mixed._strict_design
+    calls = []
+
+    def first_fails(P_, spec, sc, weights, gamma_opt, *rest):
+        calls.append(len(calls))
+        if len(calls) == 1:
+            return None, "the strict SDP ended 'solver_error' without a point"
+        return real(P_, spec, sc, weights, gamma_opt, *rest)
+
+    monkeypatch.setattr(mixed, "_strict_design", first_fails)
+    r = mixed_syn(P, hinf=(None, None), region=region)
+    assert len(calls) == 2 and r.stats["start"] == "engine"
+    assert r.stats["start_fallback"].startswith("the strict SDP ended")
+    assert "gamma_opt" in [s["phase"] for s in r.stats["solves"]]   # the engine's SDP ran
+    assert inside(_poles(r)) and r.passed
+    assert lmihinf.hinfnorm(P.lft(r.K))[0] <= r.objectives["hinf"]["bound"] * (1 + 1e-7)
+
+
 @pytest.mark.parametrize("dt, h2", [(0.0, None), (0.1, None), (0.0, ([1], None))])
 def test_affine_lmis_reproduce_the_lmis_at_a_random_point(dt, h2):
     """The LMIs as affine maps of one vector (evaluated on unit vectors, stacked) equal
@@ -376,7 +402,9 @@ def test_manipulator_min_damping_verified_on_design_model():
 
     d = damped_design(min_damping=0.1, max_pole_speed=2e3, sim_modes=None)
     zeta = d["min_damping_used"]
-    assert zeta > 0 and (d["requested_feasible"] or zeta < 0.1)
+    # 0.1 is feasible (designed and verified at gamma 272 by the two-SDP path before the
+    # one-SDP design; the Riccati start alone had lost it: benchmarks/results/damping.json)
+    assert d["requested_feasible"] and zeta == 0.1
     p = np.linalg.eigvals(robot_loop_matrix(_robot(2), d["damped"].K))
     assert np.all(-p.real / np.abs(p) >= zeta) and np.all(np.abs(p) < 2e3)
     assert d["damped"].passed

@@ -131,7 +131,12 @@ def _two_weight_members():
 @pytest.mark.parametrize("m", _two_weight_members(), ids=lambda m: m.key)
 def test_full_family_against_reference(m):
     """gamma_opt never above the bisection reference (1e-8) and the claim never optimistic;
-    a plant without any reference level must be refused with a specific exception."""
+    a plant without any reference level must be refused with a specific exception. A
+    double weight pole that double precision cannot tell from the boundary
+    (ss.unresolved_boundary_pole, a closed form) may be refused by the Riccati method with
+    the boundary assumption named; the LMI method must then design a verified controller
+    whose claim holds (lag1/A=1e-6/W1^2/const/SKS/dt=1e-3: refused by the Riccati method,
+    LMI 1.6414 verified, while the builders of the reference reached only 1.4e4)."""
     pl, P = _plant(m)
     try:
         ref = ss.reference_gamma(pl)
@@ -139,7 +144,18 @@ def test_full_family_against_reference(m):
         with pytest.raises(LmihinfError):
             _riccati(P)
         return
-    r = _riccati(P)
+    try:
+        r = _riccati(P)
+    except lmihinf.AssumptionError as exc:
+        if not ss.unresolved_boundary_pole(m):
+            raise
+        assert "unit circle" in str(exc) or "imaginary axis" in str(exc)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", lmihinf.NumericalWarning)
+            r = hinfsyn(P, method="lmi")
+        assert r.verification.passed
+        assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)
+        return
     assert r.gamma_opt <= ref.gamma * (1.0 + 1e-8)
     assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)
 
@@ -162,3 +178,15 @@ def test_sampled_near_integrator_is_designed_not_refused():
         r = lmihinf.hinfsyn(P, method="lmi")
     assert r.verification.passed
     assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)
+
+
+def test_unresolved_boundary_pole_classification():
+    # the closed form behind the refusals the full family allows: a double weight pole
+    # 5e-11 (singular_members) or 5e-9 inside z = 1 is unresolved, a simple one is not,
+    # and neither is a double pole well inside (1e-2 A at 0.1 s)
+    find = {m.key: m for m in ss.members()}
+    assert all(ss.unresolved_boundary_pole(m) for m in ss.singular_members())
+    assert ss.unresolved_boundary_pole(find["lag1/A=1e-06/W1^2/W2=const/SKS/dt=0.001/augw"])
+    assert not ss.unresolved_boundary_pole(find["lag2/A=1e-08/W1/W2=lead/SKS/dt=0.01/similar"])
+    assert not ss.unresolved_boundary_pole(find["pole1e-5/A=1e-08/W1/W2=const/SKS/dt=0/augw"])
+    assert not ss.unresolved_boundary_pole(find["lag3/A=0.01/W1^2/W2=const/SKST/dt=0.1/augw"])

@@ -566,13 +566,24 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
         _h2_feedthrough(P, *spec["h2"], settings.rank_rtol)
     reg = spec["region"]
     stats = dict(method="lmi_mixed", solves=[])
-    start = _engine_start(P, spec, settings, stats) if spec["hinf"] is not None and spec["h2"] is None else None
-    notes = []
-    if start is not None:
-        done, why = _strict_design(P, spec, *start, settings, stats, t_start)
-        if done is not None:
-            return done
-        notes.append(why)
+    notes, start = [], None
+    if spec["hinf"] is not None and spec["h2"] is None:
+        start = _engine_start(P, spec, settings, stats)
+        # the Riccati start first (no SDP); when its strict SDP fails, the engine's SDP
+        # certificates (the modal design plant of lmihinf.study.damping: X_inf nearly
+        # singular in the flexible modes' directions, both SDPs from the Riccati start
+        # ended 'solver_error', from the engine's certificates the design succeeded); the
+        # switch is the normal path, not a recovery: in stats["start_fallback"] only
+        while start is not None:
+            stats["start"] = start[3]
+            done, why = _strict_design(P, spec, *start[:3], settings, stats, t_start)
+            if done is not None:
+                return done
+            if start[3] != "riccati":
+                notes.append(why)
+                break
+            stats["start_fallback"] = why
+            start = _engine_start(P, spec, settings, stats, False)
     sc, weights = start[:2] if start is not None else (initial_scaling(P.blocks, P.dt), None)
     bs = sc.apply(P.blocks)
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
@@ -611,8 +622,9 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     return _design(P, spec, sc, bs, blocks, vals, settings, stats, notes, t_start)
 
 
-def _engine_start(P, spec, settings, stats):
-    """``(scaling, weights, gamma_opt)`` for the SDPs from the unconstrained H-infinity optimum.
+def _engine_start(P, spec, settings, stats, riccati_start=True):
+    """``(scaling, weights, gamma_opt, source)`` for the SDPs from the unconstrained
+    H-infinity optimum; ``source`` is ``"riccati"`` or ``"engine"``.
 
     Certificates ``R, S`` of the H-infinity channel at its optimum without the region
     (Gahinet-Apkarian form, the user's units): on a continuous regular plant from the
@@ -629,7 +641,7 @@ def _engine_start(P, spec, settings, stats):
     from ._prepare import prepare
 
     prep = prepare(_subplant(P, *spec["hinf"]), settings)
-    got = _riccati_certificates(prep, settings, stats) if P.dt == 0 and prep.regular else None
+    got = _riccati_certificates(prep, settings, stats) if riccati_start and P.dt == 0 and prep.regular else None
     if got is not None:
         gamma_opt, R, S = got
         base = prep.scaling
@@ -643,7 +655,7 @@ def _engine_start(P, spec, settings, stats):
     more = certificate_scaling(Rw, Sw, gamma, P.nu, P.ny)
     gamma *= more.gamma_factor
     R, S = more.certificate_to(Rw, "R"), more.certificate_to(Sw, "S")
-    return base.then(more), _weights(S / gamma, R * gamma), float(gamma_opt)
+    return base.then(more), _weights(S / gamma, R * gamma), float(gamma_opt), "riccati" if got else "engine"
 
 
 def _riccati_certificates(prep, settings, stats):
