@@ -37,6 +37,13 @@ m = _sim_metrics(sim, 10.0)
 out["sim_20s"] = dict(seconds=time.time() - t1, diverged=m["diverged"], rms_error=m["rms_error"], max_abs_q_second_half=m["max_abs_q_second_half"],
                       peak_torque=m["peak_torque"], rms_torque=m["rms_torque"], stats=m["stats"])
 print(json.dumps(out["sim_20s"], indent=1, default=str))
+out["date"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+try:
+    import subprocess
+    out["git"] = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).resolve().parent).stdout.strip() or None
+except OSError:
+    out["git"] = None
 previous = Path(__file__).resolve().parent / "results" / "damping.json"
 if previous.exists():  # keep the hand-recorded 4-mode entry (see the module docstring)
     out.setdefault("design_on_4_mode_model", json.loads(previous.read_text()).get("design_on_4_mode_model"))
