@@ -183,19 +183,29 @@ def _bisection_polish(prep, cands, best, modal, settings, stats, memo):
     return None
 
 
-def _riccati_gamma(prep, settings, stats):
-    """``(gamma_opt, lower)`` of the Riccati method's gamma-iteration, or None when it
-    refuses the plant (an assumption, or no convergence)."""
+def riccati_call(name, prep, settings, stats, phase):
+    """``riccati.<name>(prep.origin, settings)`` with its warnings silenced, or None when the
+    Riccati method refuses the plant (an assumption, or no convergence; the refusal is
+    recorded in ``stats`` under ``phase``)."""
     from .. import riccati  # independent of this package
     from .._errors import LmihinfError
 
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            g, lo, evals = riccati.optimum(prep.origin, settings)
+            return getattr(riccati, name)(prep.origin, settings)
     except LmihinfError as exc:
-        stats["solves"].append(dict(phase="polish", source="riccati_method", status=type(exc).__name__))
+        stats["solves"].append(dict(phase=phase, source="riccati_method", status=type(exc).__name__))
         return None
+
+
+def _riccati_gamma(prep, settings, stats):
+    """``(gamma_opt, lower)`` of the Riccati method's gamma-iteration, or None when it
+    refuses the plant (an assumption, or no convergence)."""
+    got = riccati_call("optimum", prep, settings, stats, "polish")
+    if got is None:
+        return None
+    g, lo, evals = got
     stats["solves"].append(dict(phase="polish", source="riccati_method", status="converged", gamma=g,
                                 tests=len(evals)))
     return g, lo

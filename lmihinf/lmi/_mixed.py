@@ -670,17 +670,13 @@ def _riccati_certificates(prep, settings, stats):
     Clarabel failed on a random plant of 4 states). Measured: the gamma-iteration costs a
     fraction of the elimination SDP it replaces (benchmarks/results/mixed.json, solves).
     """
-    from .. import riccati   # independent of this package
-    from .._errors import LmihinfError
+    from ._gamma_opt import riccati_call
 
     t0 = time.perf_counter()
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            gamma, Xi, Yi = riccati.optimum_certificates(prep.origin, settings)
-    except LmihinfError as exc:
-        stats["solves"].append(dict(phase="gamma_opt", source="riccati_method", status=type(exc).__name__))
+    got = riccati_call("optimum_certificates", prep, settings, stats, "gamma_opt")
+    if got is None:
         return None
+    gamma, Xi, Yi = got
     eigs = [np.linalg.eigh(0.5 * (M + M.T)) for M in (Xi, Yi)]
     regular = all(w[0] > settings.rank_rtol * w[-1] for w, _ in eigs)
     stats["solves"].append(dict(phase="gamma_opt", source="riccati_method", gamma=gamma,
