@@ -290,7 +290,7 @@ class Response:
             out[idx] = norm2(self.D)
             return out
         if idx.size:
-            G, ok, g, e = self._plain_many(points[idx])
+            G, ok, g, e = self.plain_many(points[idx])
             out[idx] = g
             bounded = np.isfinite(g) & np.isfinite(e)
             # the largest value is at least every bounded point's plain value minus its bound
@@ -304,7 +304,7 @@ class Response:
                 out[bad] = _sigma_max(self._refined_many(points[bad]))
         return out
 
-    def _plain_many(self, P):
+    def plain_many(self, P):
         """``G(p)`` by one double-precision solve at each point of ``P`` (one batched call):
         ``(G, ok, sigma, bound)`` with ``G`` (k, q, m), ``sigma`` its largest singular
         values, ``bound`` their error bounds and ``ok`` where that is below

@@ -405,7 +405,7 @@ class _Search:
         out[exact] = norm2(self.resp.D)
         fin = np.flatnonzero(~exact)
         if fin.size:
-            _, ok, g, e = self.resp._plain_many(pts[fin])
+            _, ok, g, e = self.resp.plain_many(pts[fin])
             out[fin] = np.where(ok, g, np.where(np.isfinite(g) & np.isfinite(e), g - e, -np.inf))
             exact[fin] = ok
         return out, exact

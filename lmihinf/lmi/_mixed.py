@@ -708,15 +708,9 @@ def _strict_design(P, spec, sc, weights, gamma_opt, settings, stats, t_start):
                                 build=info.build_time, solve=info.solve_time, margin=STRICT_MARGIN))
     if vals is None or info.status not in ("optimal", "optimal_inaccurate"):
         return None, f"the strict SDP ended {info.status!r}" + (" without a point" if vals is None else "")
-    K, cond = _controller(P, bs, sc, vals, settings)
-    gf = sc.gamma_factor
-    bounds = dict(hinf_opt=gamma_opt, hinf=np.sqrt(vals["g"]) / gf)
-    margins = dict(t=vals["t"], cond_I_minus_XY=cond, min_eig_XY=min_eig(
-        np.block([[vals["Y"], np.eye(P.nx)], [np.eye(P.nx), vals["X"]]])))
-    t0 = time.perf_counter()
-    CL, ver, objectives = _verify(P, K, spec, reg, bounds, settings, margins, [])
-    stats["verify"] = stats.get("verify", 0.0) + time.perf_counter() - t0
-    if not (ver.stable and all(o["ok"] for o in objectives.values())):
+    bounds = dict(hinf_opt=gamma_opt, hinf=np.sqrt(vals["g"]) / sc.gamma_factor)
+    K, CL, ver, objectives, ok = _verified(P, bs, sc, vals, spec, bounds, settings, stats, [])
+    if not ok:
         return None, f"the strict SDP's controller failed verification: {objectives}"
     return _result(P, K, CL, ver, objectives, sc, vals, stats, [], t_start), None
 
@@ -800,19 +794,26 @@ def _design(P, spec, sc, bs, blocks, opt, settings, stats, notes, t_start):
                          + (f", margin t = {vals['t']:.2e}" if vals is not None else ""))
             last = SolverError(f"the mixed-synthesis margin SDP ended {info.status!r}", status=info.status)
             continue
-        K, cond = _controller(P, bs, sc, vals, settings)
         bounds = dict(bounds_opt, hinf=np.sqrt(vals["g"]) / gf if spec["hinf"] is not None else np.inf,
                       h2=np.sqrt(vals["trQ"] * sc.alpha) / gf)
-        margins = dict(t=vals["t"], cond_I_minus_XY=cond, min_eig_XY=min_eig(
-            np.block([[vals["Y"], np.eye(n)], [np.eye(n), vals["X"]]])))
-        t0 = time.perf_counter()
-        CL, ver, objectives = _verify(P, K, spec, spec["region"], bounds, settings, margins, notes)
-        stats["verify"] = stats.get("verify", 0.0) + time.perf_counter() - t0
-        if ver.stable and all(o["ok"] for o in objectives.values()):
+        K, CL, ver, objectives, ok = _verified(P, bs, sc, vals, spec, bounds, settings, stats, notes)
+        if ok:
             return _result(P, K, CL, ver, objectives, sc, vals, stats, notes, t_start)
         last = VerificationError(f"the mixed controller failed verification: {objectives}", ver)
         notes.append(f"verification failed at backoff {f * settings.lmi_backoff:.3g}")
     raise last
+
+
+def _verified(P, bs, sc, vals, spec, bounds, settings, stats, notes):
+    """The controller of an SDP point, reconstructed and verified independently:
+    ``(K, CL, ver, objectives, ok)``; the verification's time added to ``stats``."""
+    K, cond = _controller(P, bs, sc, vals, settings)
+    margins = dict(t=vals["t"], cond_I_minus_XY=cond, min_eig_XY=min_eig(
+        np.block([[vals["Y"], np.eye(P.nx)], [np.eye(P.nx), vals["X"]]])))
+    t0 = time.perf_counter()
+    CL, ver, objectives = _verify(P, K, spec, spec["region"], bounds, settings, margins, notes)
+    stats["verify"] = stats.get("verify", 0.0) + time.perf_counter() - t0
+    return K, CL, ver, objectives, bool(ver.stable and all(o["ok"] for o in objectives.values()))
 
 
 def _result(P, K, CL, ver, objectives, sc, vals, stats, notes, t_start):
