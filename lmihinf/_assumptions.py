@@ -53,7 +53,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._balance import exact_scaling, scaled
-from ._norms import norm2
+from ._norms import norm1, norm2
 
 from ._settings import DEFAULT_SETTINGS
 
@@ -154,11 +154,6 @@ def _geqrf(M):
     return qr, tau
 
 
-def _norm1(M):
-    """``np.linalg.norm(M, 1)`` (0.0 for an empty M), without its dispatch."""
-    return float(np.abs(M).sum(axis=0).max()) if M.size else 0.0
-
-
 def _ormqr(qr, tau, C, side, trans):
     """``Q^T C`` / ``C Q`` for Q given as Householder reflectors (LAPACK dormqr)."""
     lwork = max(1, C.shape[0] * 64 if side == "R" else C.shape[1] * 64)
@@ -183,7 +178,7 @@ def _balanced(A, B, C, s=None):
     Ab, Bb, Cb = scaled(exact_scaling(A) if s is None else s, A, B, C)
 
     def size(a, b, c):
-        return max(_norm1(a), _norm1(b), _norm1(c))
+        return max(norm1(a), norm1(b), norm1(c))
 
     if size(Ab, Bb, Cb) > size(A, B, C):
         return A, B, C

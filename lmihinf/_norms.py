@@ -11,7 +11,7 @@ itself, the driver ``np.linalg.svd`` calls (7 us instead of 10 us on 4 x 4).
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["norm2"]
+__all__ = ["norm1", "norm2"]
 
 _gesdd = sla.lapack.dgesdd
 
@@ -26,3 +26,9 @@ def norm2(M):
             return float(s[0])
     # other types, and the failures (a NaN entry), as numpy reports them
     return float(np.linalg.svd(M, compute_uv=False)[0])
+
+
+def norm1(M):
+    """``np.linalg.norm(M, 1)``, the largest column sum (0.0 when ``M`` is empty), without
+    its dispatch."""
+    return float(np.abs(M).sum(axis=0).max()) if M.size else 0.0

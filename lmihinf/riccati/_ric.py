@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
-from .._norms import norm2
+from .._norms import norm1, norm2
 from .._small import eigh, eigvalsh
 from ._hamiltonian import j_hamiltonian
 from ._newton import newton_stabilizing
@@ -73,7 +73,7 @@ def solve_ham(Ham, settings, Habs=None):
         if out is not None:
             return out
     X, why, info = _solve_schur(Ham, settings, Habs)
-    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * _norm1(X):
+    if X is not None and info["roundoff"] > settings.riccati_psd_rtol * norm1(X):
         X, info = _refine(Ham, Habs, X, info, settings)
     return X, why, info
 
@@ -93,7 +93,7 @@ def _zero_solution(Ham, settings):
     A0 = np.ascontiguousarray(Ham[:n, :n])
     lam = _eigvals_of(A0.shape, A0.tobytes())
     absl = np.abs(lam)
-    hnorm = _norm1(Ham)
+    hnorm = norm1(Ham)
     if not np.all(-lam.real > 10 * (settings.axis_rtol * absl + 100 * _EPS * hnorm)):
         return None
     info = {"min_abs_re_rel": float((-lam.real / np.maximum(absl, _EPS * hnorm)).min()),
@@ -144,7 +144,7 @@ def _solve_schur(Ham, settings, Habs):
         return None, "eigenvalues on the imaginary axis (Schur reordering failed)", {}
     # LAPACK's standardized quasi-triangular form: diag(T) holds the real parts
     re = T.diagonal()
-    hnorm = _norm1(Ham)
+    hnorm = norm1(Ham)
     mod = np.abs(re)
     # |lambda|: 2x2 blocks [[a, b], [c, a]] have eigenvalues a +- i sqrt(-b c)
     im = np.zeros(2 * n)
@@ -164,7 +164,7 @@ def _solve_schur(Ham, settings, Habs):
     U11, U21 = U[:n, :n], U[n:, :n]
     # LAPACK directly (scipy's lu_factor / lu_solve wrappers cost more than the 4 x 4 LU)
     lu, piv, _ = sla.lapack.dgetrf(U11)
-    rc = float(sla.lapack.dgecon(lu, _norm1(U11), norm="1")[0])
+    rc = float(sla.lapack.dgecon(lu, norm1(U11), norm="1")[0])
     info["rcond_U11"] = rc
     if not rc > 10 * _EPS:
         return None, "U11 singular (not in dom(Ric))", info
@@ -175,8 +175,8 @@ def _solve_schur(Ham, settings, Habs):
     # test fails at this level)
     dratio = float(d[n:].max() / d[:n].min())
     floor = 1e3 * _EPS * dratio / rc
-    xn = _norm1(X)
-    asym = _norm1(X - X.T)
+    xn = norm1(X)
+    asym = norm1(X - X.T)
     info["asymmetry"] = float(asym / max(xn, floor))
     info["roundoff"] = floor
     if asym > settings.riccati_psd_rtol ** 0.5 * xn + floor:
@@ -191,12 +191,6 @@ def _solve_schur(Ham, settings, Habs):
 def _terms(Habs):
     """The entry-by-entry bound ``Habs`` of :func:`solve_ham` as an array (or None)."""
     return Habs() if callable(Habs) else Habs
-
-
-def _norm1(M):
-    """``np.linalg.norm(M, 1)`` (the largest column sum) of a non-empty matrix, without its
-    dispatch."""
-    return float(np.abs(M).sum(axis=0).max())
 
 
 def _schur_lhp(Ham):
