@@ -610,6 +610,7 @@ def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
     Hs = (T, Bs, Cs, Ds)
     r = rtol / 4.0
     bracket = None
+    polished = False   # w_pk is already the local maximum of its bracket
     for _ in range(n + 2):
         g_new, w_new, br = _level_set(_Scaled(S, f), g_lb / f, w_pk, Hs, r, dt, attained)
         attained = True
@@ -619,14 +620,16 @@ def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
         found = _safety_pass(S, lam, g_lb, dt)
         if found is None or found[0] <= (1.0 + r) * g_lb:
             if found is not None and found[0] > g_lb:
+                # the safety pass's own polish (_Search.local_max) on this bracket
                 g_lb, w_pk, bracket = found
+                polished = True
             break
         # a crossing the eigenvalue test missed: re-enter the iteration at the new level
         g_lb, w_pk, bracket = found
     top = np.pi if dt > 0 else np.inf
     # sigma_max is even in omega (symmetric about z = -1 too): 0 and pi are stationary
     # points and need no polish
-    if 0.0 < w_pk < top:
+    if 0.0 < w_pk < top and not polished:
         if bracket is None:
             span = 1e-6 * max(abs(w_pk), 1e-3)
             bracket = (max(0.0, w_pk - span), w_pk + span)

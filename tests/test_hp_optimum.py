@@ -128,12 +128,12 @@ def test_lmi_bracket_and_gamma_opt_against_the_50_digit_optimum(name):
     assert not hp_feasible(_blocks(P), r.gamma_lower)
 
 
-@pytest.mark.xfail(strict=True, reason="known: lag3/W1^2 (a double weight pole at -1e-3, defective) after a "
-                   "similarity with cond(T) = 100: the 50-digit optimum of the float data is 2.0440079655, the "
-                   "same as the augw realization's, but in double precision the double pole computes as "
-                   "-9.97e-4 +- 7.2e-4j and the Riccati gamma_opt is 2.0439978, 5e-6 below it (the claim, the "
-                   "verified norm, is not affected); the LMI's SDP returns no solution there")
 def test_defective_weight_pole_after_a_similarity():
+    # lag3/W1^2: a double weight pole at -1e-3 (defective) after a similarity with
+    # cond(T) = 100. The 50-digit optimum of the float data is 2.0440079655, the augw
+    # realization's; double precision splits the pole into -9.97e-4 +- 7.2e-4j in these
+    # coordinates, and the Riccati gamma_opt was 6.6e-6 below the optimum until the
+    # method worked in Schur coordinates (lmihinf/riccati/_normalize.py)
     P = _member("lag3/A=0.0001/W1^2/W2=const/SKS/dt=0/similar")
     g = lmihinf.hinfsyn(P, method="riccati").gamma_opt
     assert _within(P, g, 1e-8) == (True, True)

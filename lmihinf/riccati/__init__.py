@@ -222,8 +222,7 @@ def optimum_certificates(P, settings=DEFAULT_SETTINGS):
         raise DimensionError("optimum_certificates: a continuous-time plant is required")
     N, _, scale = _prepared(P, settings, {})
     _, best, _ = gamma_search(N, settings, scale=scale)
-    s = N.s   # x = diag(s) x~, as in _controller
-    return float(best.gamma), best.X / s[:, None] / s[None, :], best.Y * s[:, None] * s[None, :]
+    return float(best.gamma), N.user_X(best.X), N.user_Y(best.Y)
 
 
 def _consistent_optimum(gamma_opt, achieved, lo, evals, notes):
@@ -303,10 +302,7 @@ def _continuous_image(P, settings):
 def _controller(N, feas, bilinear, dt, settings):
     """Central controller as a control.StateSpace with the plant's dt, and X, Y unscaled."""
     Ak, Bk, Ck, Dk = central_controller(N, feas, settings)
-    s = N.s
-    # x = diag(s) x~:  X = S^{-1} X~ S^{-1},  Y = S Y~ S
-    X = feas.X / s[:, None] / s[None, :]
-    Y = feas.Y * s[:, None] * s[None, :]
+    X, Y = N.user_X(feas.X), N.user_Y(feas.Y)   # x = S x~ (_normalize)
     if bilinear["kind"] != "none":
         nk = Ak.shape[0]
         rc = 1.0 / np.linalg.cond(np.eye(nk) - Ak) if nk else 1.0

@@ -8,9 +8,11 @@ decompositions
 
 the input/output changes ``u = V12 S12^{-1} u~``, ``y~ = S21^{-1} U21^T y`` and the
 orthogonal rotations ``z~ = Uz^T z``, ``w = Vw w~`` (which leave ||Tzw||_inf unchanged)
-bring D12 to ``[0; I]`` and D21 to ``[0, I]``. A diagonal state scaling (LAPACK gebal,
-exact powers of 2) is applied first so that the Hamiltonians of widely scaled plants are
-computed accurately.
+bring D12 to ``[0; I]`` and D21 to ``[0, I]``. The states are first brought to real Schur
+coordinates of A between two diagonal scalings (LAPACK gebal, exact powers of 2):
+``x = diag(s1) Q diag(s2) x~`` (:func:`_state_coordinates`), so that the Hamiltonians of
+widely scaled plants are computed accurately and one transfer function gives the same
+Riccati data in any realization.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import schur
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
 
@@ -38,8 +41,8 @@ class NormalizedPlant:
     ----------
     A, B1, B2, C1, C2, D11, D22 : ndarray
         Normalized blocks (D12 = [0; I], D21 = [0, I] implicitly).
-    s : (nx,) ndarray
-        State scaling, ``x = diag(s) x~``.
+    S, Si : (nx, nx) ndarray
+        State transformation ``x = S x~`` (:func:`_state_coordinates`) and its inverse.
     Tu : (nu, nu) ndarray
         ``u = Tu u~``.
     Ty : (ny, ny) ndarray
@@ -56,7 +59,8 @@ class NormalizedPlant:
     C2: np.ndarray
     D11: np.ndarray
     D22: np.ndarray
-    s: np.ndarray
+    S: np.ndarray
+    Si: np.ndarray
     Tu: np.ndarray
     Ty: np.ndarray
     parrott: float
@@ -64,6 +68,14 @@ class NormalizedPlant:
     @property
     def nx(self):
         return self.A.shape[0]
+
+    def user_X(self, Xn):
+        """``X`` of the user's coordinates from ``X~`` (a form on x~): ``S^{-T} X~ S^{-1}``."""
+        return self.Si.T @ Xn @ self.Si
+
+    def user_Y(self, Yn):
+        """``Y`` of the user's coordinates from ``Y~`` (a form on the dual): ``S Y~ S^T``."""
+        return self.S @ Yn @ self.S.T
 
     def d11_blocks(self):
         """``D1111, D1112, D1121, D1122``: rows split (nz - nu, nu), columns (nw - ny, ny)."""
@@ -121,15 +133,7 @@ def normalize(P, settings):
         raise _rank_error("D21", D21.shape, S21[-1], S21[0], scale, tol, "no full row rank",
                           "some measurements are not corrupted by noise directly (singular "
                           "filtering problem)")
-    # state scaling: balance A together with the input and output maps (powers of 2)
-    M = np.zeros((nx + 1, nx + 1))
-    M[:nx, :nx] = np.abs(A)
-    M[:nx, nx] = np.abs(np.hstack([B1, B2])).sum(axis=1)
-    M[nx, :nx] = np.abs(np.vstack([C1, C2])).sum(axis=0)
-    _, (sc, _) = matrix_balance(M, permute=False, separate=True)
-    s = sc[:nx] / sc[nx]
-    A, B1, B2 = A * (1.0 / s)[:, None] * s[None, :], B1 / s[:, None], B2 / s[:, None]
-    C1, C2 = C1 * s[None, :], C2 * s[None, :]
+    S, Si, A, (B1, B2), (C1, C2) = _state_coordinates(A, (B1, B2), (C1, C2))
     # D12 = U12[:, :nu] S12 V12^T: u = V12 S12^{-1} u~, z~ = [U12[:, nu:], U12[:, :nu]]^T z
     Uz = np.hstack([U12[:, nu:], U12[:, :nu]])
     Tu = V12t.T / S12[None, :]
@@ -146,5 +150,44 @@ def normalize(P, settings):
         parrott = max(parrott, norm2(D11n[:r, :]))
     if c > 0:
         parrott = max(parrott, norm2(D11n[:, :c]))
-    return NormalizedPlant(A=A, B1=B1n, B2=B2n, C1=C1n, C2=C2n, D11=D11n, D22=D22n, s=s,
+    return NormalizedPlant(A=A, B1=B1n, B2=B2n, C1=C1n, C2=C2n, D11=D11n, D22=D22n, S=S, Si=Si,
                            Tu=Tu, Ty=Ty, parrott=float(parrott))
+
+
+def _balanced(A, Bs, Cs):
+    """Diagonal scaling ``x = diag(s) x'`` (exact powers of 2) balancing A together with
+    the input and output maps: ``(s, A', Bs', Cs')``."""
+    nx = A.shape[0]
+    M = np.zeros((nx + 1, nx + 1))
+    M[:nx, :nx] = np.abs(A)
+    M[:nx, nx] = np.abs(np.hstack(Bs)).sum(axis=1)
+    M[nx, :nx] = np.abs(np.vstack(Cs)).sum(axis=0)
+    _, (sc, _) = matrix_balance(M, permute=False, separate=True)
+    s = sc[:nx] / sc[nx]
+    return (s, A * (1.0 / s)[:, None] * s[None, :], tuple(B / s[:, None] for B in Bs),
+            tuple(C * s[None, :] for C in Cs))
+
+
+def _state_coordinates(A, Bs, Cs):
+    """The Riccati method's state coordinates: ``x = S x~`` with ``S = diag(s1) Q diag(s2)``,
+    Q the real Schur vectors of the balanced A; returns ``(S, S^{-1}, A~, Bs~, Cs~)``.
+
+    Why Schur coordinates: a similar realization of a plant with a defective weight pole
+    (tests/stress_synthesis.py, lag3/A=1e-4/W1^2/SKS/similar: a double pole at -1e-3 that
+    double precision splits into -1e-3 +- 7e-4j in those coordinates) gave a gamma_opt
+    6.6e-6 below the 50-digit optimum of its data, against 5.5e-9 in Schur coordinates
+    (the trace and determinant of the pole pair, which the transfer function depends on,
+    are well conditioned; its split is not, and the dense rounding of the similar
+    realization's Hamiltonians had moved it); tests/test_hp_optimum.py. The balancing
+    before the Schur form keeps the small eigenvalues of a badly scaled A accurate, the
+    one after it scales the triangular factor's off-diagonal part.
+    """
+    nx = A.shape[0]
+    if nx == 0:
+        return np.eye(0), np.eye(0), A, Bs, Cs
+    s1, A, Bs, Cs = _balanced(A, Bs, Cs)
+    T, Q = schur(A, output="real")
+    Bs, Cs = tuple(Q.T @ B for B in Bs), tuple(C @ Q for C in Cs)
+    s2, T, Bs, Cs = _balanced(T, Bs, Cs)
+    # S^{-1} = diag(s2)^{-1} Q^T diag(s1)^{-1} (Q orthogonal to round-off)
+    return s1[:, None] * Q * s2[None, :], (1.0 / s2)[:, None] * Q.T * (1.0 / s1)[None, :], T, Bs, Cs
