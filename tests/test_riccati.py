@@ -407,3 +407,39 @@ def test_block_triangular_hamiltonian_gives_exactly_zero_solution():
     assert _zero_solution(Ju, S) is None
     Yu, why_u, info_u = solve_ham(Ju, S)
     assert why_u == "ok" and not info_u.get("block_triangular") and np.abs(Yu).max() > 1e-6
+
+
+def test_certificates_solve_the_textbook_riccati_equations_in_the_users_coordinates():
+    # The method works in the Schur coordinates of the balanced A (x = S x~,
+    # riccati/_normalize.py) and maps X_inf, Y_inf back. On the simplified plant of
+    # Doyle-Glover-Khargonekar-Francis (1989) -- D12 = [0; I], D21 = [0, I], D11 = 0,
+    # C1^T D12 = 0, B1 D21^T = 0 -- they must solve the textbook equations
+    #   A^T X + X A + X (B1 B1^T / g^2 - B2 B2^T) X + C1^T C1 = 0
+    #   A Y + Y A^T + Y (C1^T C1 / g^2 - C2^T C2) Y + B1 B1^T = 0
+    # in the coordinates the plant was given in (a badly conditioned similarity here).
+    rng = np.random.default_rng(7)
+    n, nu, ny, p1, m1 = 5, 2, 2, 3, 3
+    A = rng.standard_normal((n, n)) - 2.0 * np.eye(n)
+    T = rng.standard_normal((n, n)) @ np.diag(np.logspace(0, 3, n))
+    A = np.linalg.solve(T, A @ T)
+    B1 = np.hstack([np.linalg.solve(T, rng.standard_normal((n, m1))), np.zeros((n, ny))])
+    B2 = np.linalg.solve(T, rng.standard_normal((n, nu)))
+    C1 = np.vstack([rng.standard_normal((p1, n)) @ T, np.zeros((nu, n))])
+    C2 = rng.standard_normal((ny, n)) @ T
+    D12 = np.vstack([np.zeros((p1, nu)), np.eye(nu)])
+    D21 = np.hstack([np.zeros((ny, m1)), np.eye(ny)])
+    P = lmihinf.GeneralizedPlant(A=A, B1=B1, B2=B2, C1=C1, C2=C2, D11=np.zeros((p1 + nu, m1 + ny)),
+                                 D12=D12, D21=D21, D22=np.zeros((ny, nu)))
+    r = synthesize(P)
+    g = r.gamma_design
+    X, Y = r.certificate["X"], r.certificate["Y"]
+    resX = A.T @ X + X @ A + X @ (B1 @ B1.T / g**2 - B2 @ B2.T) @ X + C1.T @ C1
+    resY = A @ Y + Y @ A.T + Y @ (C1.T @ C1 / g**2 - C2.T @ C2) @ Y + B1 @ B1.T
+    termsX = abs(A.T) @ abs(X) + abs(X) @ abs(A) + abs(C1.T) @ abs(C1) \
+        + abs(X) @ (abs(B1) @ abs(B1.T) / g**2 + abs(B2) @ abs(B2.T)) @ abs(X)
+    termsY = abs(A) @ abs(Y) + abs(Y) @ abs(A.T) + abs(B1) @ abs(B1.T) \
+        + abs(Y) @ (abs(C1.T) @ abs(C1) / g**2 + abs(C2.T) @ abs(C2)) @ abs(Y)
+    assert np.linalg.norm(resX) <= 1e-9 * np.linalg.norm(termsX)
+    assert np.linalg.norm(resY) <= 1e-9 * np.linalg.norm(termsY)
+    assert np.linalg.eigvalsh((X + X.T) / 2).min() >= -1e-9 * np.linalg.norm(X)
+    assert np.linalg.eigvalsh((Y + Y.T) / 2).min() >= -1e-9 * np.linalg.norm(Y)
