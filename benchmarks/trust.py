@@ -45,6 +45,7 @@ Usage::
 
     nice -n 10 python benchmarks/trust.py                # subsets (the documented run)
     python benchmarks/trust.py --groups synthesis --n-synthesis 8 --timeout 60
+    python benchmarks/trust.py --groups compleib --max-nx 10 --tools riccati lmi
 """
 
 from __future__ import annotations
@@ -194,7 +195,7 @@ def _plants(groups, args):
 def run_synthesis(plants, args, log, rows, save):
     for group, case, data, dt, ny, nu in plants:
         _NY[0], _NU[0] = ny, nu
-        tasks = [(tool, _call_tool, (tool, data, dt), {}, args.timeout) for tool in TOOLS]
+        tasks = [(tool, _call_tool, (tool, data, dt), {}, args.timeout) for tool in args.tools]
         outs = _runner.run_many(tasks, jobs=args.jobs)
         plant = (*data, dt)
         hps = {}
@@ -210,7 +211,7 @@ def run_synthesis(plants, args, log, rows, save):
             ro = _runner.run(_reference, (plant, min(starts) if starts else None), timeout=args.ref_timeout)
             if ro["status"] == "ok" and ro["value"]["ref"] is not None:
                 ref = ro["value"]["ref"] if ref is None else min(ref, ro["value"]["ref"])
-        for tool in TOOLS:
+        for tool in args.tools:
             o = outs[tool]
             row = dict(group=group, case=case, tool=tool, reference=ref, seconds=o.get("wall"))
             if o["status"] == "ok":
@@ -277,6 +278,8 @@ def main(argv=None):
     ap.add_argument("--ref-timeout", type=float, default=300.0, help="per reference bisection")
     ap.add_argument("--gamma-rtol", type=float, default=1e-6,
                     help="claimed optimum above the reference by more than this: wrong gamma")
+    ap.add_argument("--tools", nargs="+", default=list(TOOLS), choices=TOOLS,
+                    help="synthesis tools to run (python-control's hangs cost --timeout each)")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=HERE / "results" / "trust.json")
     args = ap.parse_args(argv)
@@ -290,14 +293,14 @@ def main(argv=None):
     def save(done=False):
         data = dict(machine=_runner.machine_info(), date=_runner.utc_now(),
                     config=dict(groups=args.groups, full=args.full, n_synthesis=args.n_synthesis,
-                                max_nx=args.max_nx, compleib=args.compleib, timeout=args.timeout,
+                                max_nx=args.max_nx, compleib=args.compleib, tools=args.tools, timeout=args.timeout,
                                 gamma_rtol=args.gamma_rtol, claim_rtol=CLAIM_RTOL,
                                 wall=time.perf_counter() - t0, complete=done),
                     rows=rows, summary=summarize(rows))
         _runner.write_json(args.out, _runner.jsonable(data))
 
     plants = _plants(args.groups, args)
-    log(f"{len(plants)} synthesis plants, tools {', '.join(TOOLS)}")
+    log(f"{len(plants)} synthesis plants, tools {', '.join(args.tools)}")
     if "norm" in args.groups:       # the cheap group first
         run_norm(args, log, rows, save)
     run_synthesis(plants, args, log, rows, save)
