@@ -15,7 +15,7 @@ from pathlib import Path
 
 warnings.simplefilter("ignore")
 from lmihinf.study.damping import damped_design, plot_pole_map, region_for
-from lmihinf.job import _robot, _sim_metrics, SIM_RTOL, SIM_ATOL
+from lmihinf.job import _robot, _sim_metrics, SIM_TOLERANCES
 from lmihinf.sim import band_limited_noise, simulate
 t0 = time.time()
 d = damped_design(min_damping=0.1, max_pole_speed=2e3)
@@ -32,7 +32,7 @@ plot_pole_map({"unconstrained": d["loops"]["unconstrained"]["design_closed_loop"
 rob = _robot(4)
 t1 = time.time()
 noise = band_limited_noise(20.0, seed=0, n_channels=rob.n_joints)
-sim = simulate(rob, d["damped"].K, t_final=20.0, noise=noise, method="auto", rtol=SIM_RTOL, atol=SIM_ATOL)
+sim = simulate(rob, d["damped"].K, t_final=20.0, noise=noise, method="auto", **SIM_TOLERANCES)
 m = _sim_metrics(sim, 10.0)
 out["sim_20s"] = dict(seconds=time.time() - t1, diverged=m["diverged"], rms_error=m["rms_error"], max_abs_q_second_half=m["max_abs_q_second_half"],
                       peak_torque=m["peak_torque"], rms_torque=m["rms_torque"], stats=m["stats"])

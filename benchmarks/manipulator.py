@@ -160,7 +160,7 @@ def phase_simulation(cache_dir, sim_modes, t_final, seed):
     _use_cache(cache_dir)
     import lmihinf
     from lmihinf.models import MacroMicroManipulator
-    from lmihinf.job import SIM_ATOL, SIM_RTOL
+    from lmihinf.job import SIM_TOLERANCES
     from lmihinf.sim import band_limited_noise, simulate
 
     saved = Path(cache_dir) / K_FILE
@@ -175,7 +175,7 @@ def phase_simulation(cache_dir, sim_modes, t_final, seed):
     noise = band_limited_noise(t_final, seed=seed, n_channels=robot.n_joints)
     t0 = time.perf_counter()
     # at the job's tolerances: this phase is the job's simulation
-    sim = simulate(robot, K, t_final=t_final, noise=noise, rtol=SIM_RTOL, atol=SIM_ATOL)
+    sim = simulate(robot, K, t_final=t_final, noise=noise, **SIM_TOLERANCES)
     out = {"time": time.perf_counter() - t0, "t_final": t_final, "sim_modes": sim_modes,
            "diverged": bool(sim.diverged)}
     out.update({k: v for k, v in (sim.stats or {}).items() if isinstance(v, (int, float, bool))})

@@ -13,8 +13,8 @@ of every method to the first one (per simulated second: the first method may run
 shorter horizon, ``--ref-t-final``; its wall time is then scaled by the horizons' ratio and
 the ratio flagged so).
 
-A method ``M@job`` runs at the main job's tolerances (``lmihinf.job.SIM_RTOL``,
-``SIM_ATOL``) instead of ``--rtol``, ``--atol``.
+A method ``M@job`` runs at the main job's tolerances (``lmihinf.job.SIM_TOLERANCES``: rtol,
+atol and the rates' atol) instead of ``--rtol``, ``--atol``.
 
 Accuracy (``--accuracy-t-final T``, 0 to skip): every method is also run over the first T
 seconds and compared with LSODA at rtol 1e-10, atol 1e-12 (max |theta| and |q| errors).
@@ -77,17 +77,17 @@ def main():
     t_call = (time.perf_counter() - t0) / n_calls
     rows, first = [], None
     for i, spec in enumerate(args.methods):
-        method, rtol, atol = _tolerances(spec, args)
+        method, tol = _tolerances(spec, args)
         T = args.ref_t_final if (i == 0 and args.ref_t_final) else args.t_final
-        sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method,
-                       rtol=rtol, atol=atol)
+        sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method, **tol)
         st = sim.stats
         compile_time = st.get("compile_time", 0.0)
         row = dict(method=spec, method_run=st["method"], t_final=T, modes=args.modes, wall_time=st["wall_time"],
                    wall_per_simulated_s=st["wall_time"] / T, target_wall_per_simulated_s=0.1,
                    compile_time=compile_time, wall_time_excluding_compile=st["wall_time"] - compile_time,
                    **{k: st[k] for k in ("integrator", "nfev", "njev", "nlu", "segments", "steps", "rejected", "nexpm",
-                                         "jacobian", "jac_age", "rtol", "atol") if k in st},
+                                         "jacobian", "jac_age", "rtol", "atol", "rate_atol")
+                                      if k in st},
                    forward_dynamics_us=t_call * 1e6,
                    # the Python forward_dynamics; the compiled path evaluates its own kernel
                    fraction_in_forward_dynamics=None if st["method"] == "compiled" else st["nfev"] * t_call / st["wall_time"],
@@ -112,9 +112,9 @@ def main():
         accuracy = dict(t_final=Ta, reference="LSODA rtol 1e-10 atol 1e-12", reference_wall_time=ref.stats["wall_time"],
                         runs=[])
         for spec in args.methods:
-            method, rtol, atol = _tolerances(spec, args)
-            sim = simulate(robot_s, K, method=method, rtol=rtol, atol=atol, **kw)
-            accuracy["runs"].append(dict(method=spec, rtol=rtol, atol=atol, max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
+            method, tol = _tolerances(spec, args)
+            sim = simulate(robot_s, K, method=method, **tol, **kw)
+            accuracy["runs"].append(dict(method=spec, **tol, steps=sim.stats.get("steps"), max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
                                          max_abs_q_error=float(np.abs(sim.q - ref.q).max()),
                                          wall_time=sim.stats["wall_time"]))
         print(json.dumps(accuracy, default=_plain), flush=True)
@@ -170,14 +170,14 @@ def _compile_runs(k):
 
 
 def _tolerances(spec, args):
-    """``"method"`` at ``--rtol/--atol``, or ``"method@job"`` at the job's tolerances
-    (:data:`lmihinf.job.SIM_RTOL`, :data:`lmihinf.job.SIM_ATOL`)."""
-    from lmihinf.job import SIM_ATOL, SIM_RTOL
+    """``(method, simulate's tolerance keywords)``: ``"method"`` at ``--rtol/--atol``, or
+    ``"method@job"`` at the job's tolerances (:data:`lmihinf.job.SIM_TOLERANCES`)."""
+    from lmihinf.job import SIM_TOLERANCES
 
     method, _, tol = spec.partition("@")
     if tol not in ("", "job"):
         raise SystemExit(f"--methods: {spec!r}: expected METHOD or METHOD@job")
-    return (method, SIM_RTOL, SIM_ATOL) if tol == "job" else (method, args.rtol, args.atol)
+    return (method, dict(SIM_TOLERANCES)) if tol == "job" else (method, dict(rtol=args.rtol, atol=args.atol))
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ from .study.design import discrete_poles_table as _discrete_poles_table  # noqa:
 from .study.design import manipulator_model as _robot  # noqa: F401
 from .study.design import poles_table as _poles_table  # noqa: F401
 from .study.design import result_summary as _result_dict  # noqa: F401
-from .study.manipulator import SIM_ATOL, SIM_RTOL, run_manipulator, sampling_study, simulate_job  # noqa: F401
+from .study.manipulator import SIM_ATOL, SIM_RATE_ATOL, SIM_RTOL, SIM_TOLERANCES, run_manipulator, sampling_study, simulate_job  # noqa: F401
 from .study.report import render_markdown, sim_metrics  # noqa: F401
 from .study.report import sim_metrics as _sim_metrics  # noqa: F401
 from .study.report import write_json as _write_json  # noqa: F401

@@ -237,3 +237,22 @@ def test_compiled_chunks_do_not_change_the_result_and_report_progress(numba, rob
     n_seg = 12 if discrete else 6
     assert many.stats["segments"] == n_seg and len(seen) == n_seg + 1 and np.all(np.diff(seen[:-1]) > 0)
     np.testing.assert_allclose(seen[-2:], 0.6, rtol=1e-12)
+
+
+def test_rate_atol_is_the_rates_absolute_tolerance_in_both_integrators(numba, robot2):
+    # the job's split tolerances (lmihinf.job.SIM_TOLERANCES): a larger absolute tolerance
+    # on the rates only; both integrators read it the same way, and it changes the run
+    K = pd_controller()
+    kw = dict(t_final=0.5, noise=band_limited_noise(1.0, seed=4), friction=True, rtol=1e-5, atol=3e-7)
+    ref = simulate(robot2, K, method="LSODA", **dict(kw, rtol=1e-10, atol=1e-12))
+    same = simulate(robot2, K, method="compiled", **kw)
+    assert simulate(robot2, K, method="compiled", rate_atol=3e-7, **kw).stats["steps"] == same.stats["steps"]
+    split = simulate(robot2, K, method="compiled", rate_atol=9e-6, **kw)
+    lsoda = simulate(robot2, K, method="LSODA", rate_atol=9e-6, **kw)
+    assert split.stats["rate_atol"] == 9e-6 and same.stats["rate_atol"] == 3e-7
+    assert split.stats["steps"] < same.stats["steps"]
+    err_split, err_lsoda = (np.abs(s.theta - ref.theta).max() for s in (split, lsoda))
+    assert err_split < 5 * err_lsoda + 1e-9, (err_split, err_lsoda)
+    assert lsoda.stats["nfev"] != simulate(robot2, K, method="LSODA", **kw).stats["nfev"]
+    with pytest.raises(SimulationError, match="rate_atol"):
+        simulate(robot2, K, method="compiled", rate_atol=0.0, **kw)

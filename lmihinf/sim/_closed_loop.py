@@ -34,10 +34,11 @@ controller, noise seed 0; ``benchmarks/sim_speed.py``, the methods in one run on
 shared 2-core machine, ``benchmarks/results/sim_speed.json``): at rtol 1e-5, atol 1e-7,
 100 s simulated in 12.1 s of integration plus 0.28 s loading numba's cache (the JIT compilation the
 first time: ``compile`` of that file) against 1.08 s per simulated second for LSODA (8.8x);
-1.02e6 accepted steps, 4.8e6 right-hand sides; at the main job's rtol 3e-5, atol 3e-7
-(:data:`lmihinf.job.SIM_RTOL`), 8.2 s and 7.5e5 steps. On the first 5 s
+1.02e6 accepted steps, 4.8e6 right-hand sides. On the first 5 s
 its error against a rtol-1e-10 LSODA solution is 8.3e-6 rad (theta) and 5.8e-7 (q) at
-rtol 1e-5 (LSODA's at the same tolerances 6.6e-6 and 4.6e-7), 2.4e-5 and 1.8e-6 at 3e-5.
+rtol 1e-5 (LSODA's at the same tolerances 6.6e-6 and 4.6e-7). The main job's tolerances
+(:data:`lmihinf.job.SIM_TOLERANCES`, with a larger absolute tolerance on the rates) and
+their run: ``compiled@job`` of that file.
 It needs numba (a
 dependency of lmihinf) and a robot that exposes its chain arrays (``robot.dynamics_data()``, as
 :class:`lmihinf.models.SerialChain`), and runs only references it represents exactly:
@@ -189,8 +190,8 @@ class SimulationResult:
 
 
 def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_reference, noise=None,
-             friction=True, dt_out=0.01, method="auto", rtol=1e-5, atol=1e-7, max_state=1e3,
-             jacobian=None, max_step=None, progress=None):
+             friction=True, dt_out=0.01, method="auto", rtol=1e-5, atol=1e-7, rate_atol=None,
+             max_state=1e3, jacobian=None, max_step=None, progress=None):
     """Simulate the nonlinear manipulator in closed loop with a linear controller.
 
     Parameters
@@ -228,7 +229,11 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         (or another ``solve_ivp`` method): per segment by ``solve_ivp``.
         ``stats["method"]`` is the method that ran.
     rtol, atol : float
-        Integrator tolerances (absolute in rad, rad/s and controller units).
+        Integrator tolerances (``atol`` absolute in rad and controller units).
+    rate_atol : float, optional
+        Absolute tolerance of the rates (rad/s, the modal rates); default ``atol``. The
+        error scale of every component is its absolute tolerance plus ``rtol`` times its
+        magnitude (as ``solve_ivp``).
     max_state : float
         The run stops, with ``diverged=True``, when ``max |x|`` (rad, rad/s) exceeds this
         at an output point (checked per segment; segments are at most 0.1 s long).
@@ -266,12 +271,15 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         max_step = np.inf
     if not max_step > 0:
         raise SimulationError(f"max_step: expected a number > 0, found {max_step!r}")
-    traj = integrator.run(scenario, rtol=rtol, atol=atol, max_step=max_step, progress=progress)
+    rate_atol = atol if rate_atol is None else rate_atol
+    if not (isinstance(rate_atol, (int, float, np.floating)) and rate_atol > 0 and np.isfinite(rate_atol)):
+        raise SimulationError(f"rate_atol: expected a number > 0, found {rate_atol!r}")
+    traj = integrator.run(scenario, rtol=rtol, atol=atol, rate_atol=rate_atol, max_step=max_step, progress=progress)
     n_done = traj.X.shape[0]
     stats = dict(traj.stats)
     if fallback is not None:
         stats["fallback_reason"] = fallback
-    stats.update(rtol=rtol, atol=atol, wall_time=time.perf_counter() - t_wall,
+    stats.update(rtol=rtol, atol=atol, rate_atol=rate_atol, wall_time=time.perf_counter() - t_wall,
                  simulated_time=float(scenario.t_grid[n_done - 1]) if n_done else 0.0, n_modes=int(robot.n_modes),
                  controller=scenario.controller_label)
     return _result(scenario, traj, stats)

@@ -1,7 +1,7 @@
 """The integrators of a :class:`lmihinf.sim._loop.Scenario`: compiled and ``solve_ivp``.
 
-Both follow the :class:`Integrator` protocol: ``run(scenario, rtol=, atol=, max_step=,
-progress=)`` returns a :class:`Trajectory` on the scenario's output grid. They integrate
+Both follow the :class:`Integrator` protocol: ``run(scenario, rtol=, atol=, rate_atol=,
+max_step=, progress=)`` returns a :class:`Trajectory` on the scenario's output grid. They integrate
 segment by segment (``scenario.bounds``), restarting at each segment start because the
 right-hand side jumps there; the noise value, the discrete controller's samples and the
 output rows of each segment come from the scenario.
@@ -46,8 +46,12 @@ class Integrator(Protocol):
 
     name: str
 
-    def run(self, scenario, *, rtol, atol, max_step, progress):
-        """Integrate ``scenario``; a :class:`Trajectory` (SimulationError on failure)."""
+    def run(self, scenario, *, rtol, atol, rate_atol, max_step, progress):
+        """Integrate ``scenario``; a :class:`Trajectory` (SimulationError on failure).
+
+        ``atol`` applies to the positions and the controller states, ``rate_atol`` to the
+        rates; the error scale of a component is ``atol_i + rtol |z_i|`` (as ``solve_ivp``).
+        """
 
 
 class CompiledIntegrator:
@@ -55,7 +59,7 @@ class CompiledIntegrator:
 
     name = "compiled"
 
-    def run(self, sc, *, rtol, atol, max_step, progress):
+    def run(self, sc, *, rtol, atol, rate_atol, max_step, progress):
         nk = sc.Ak.shape[0]
         ticker = _CompileTicker(progress, sc.t_final)
 
@@ -68,6 +72,7 @@ class CompiledIntegrator:
                 sc.robot, sc.reference, z0=sc.z0, xk0=np.zeros(nk), ctrl=(sc.Ak, sc.Bk, sc.Ck, sc.Dk),
                 continuous=sc.continuous, bounds=sc.bounds, seg_noise=sc.seg_noise, seg_ctrl_sample=sc.seg_sample,
                 seg_out_end=sc.seg_out_end, t_grid=sc.t_grid, friction=sc.friction, rtol=rtol, atol=atol,
+                rate_atol=rate_atol,
                 max_state=sc.max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, sc.t_final),
                 jac_age=_JAC_AGE, on_chunk=on_chunk)
         finally:
@@ -131,7 +136,7 @@ class SolveIvpIntegrator:
         self.name = method
         self.jacobian = jacobian
 
-    def run(self, sc, *, rtol, atol, max_step, progress):
+    def run(self, sc, *, rtol, atol, rate_atol, max_step, progress):
         robot, reference, friction = sc.robot, sc.reference, sc.friction
         Ak, Bk, Ck, Dk = sc.Ak, sc.Bk, sc.Ck, sc.Dk
         nj, nr, nk = sc.n_joints, sc.x0.size, sc.Ak.shape[0]
@@ -147,6 +152,11 @@ class SolveIvpIntegrator:
         counts = dict(nfev=0, njev=0, segments=0, nlu=0)
         diverged = False
         i_out = 0
+        # per-component only when it differs (a scalar keeps the recorded outputs bit for bit)
+        atol_z = atol
+        if rate_atol != atol:
+            atol_z = np.full(sc.z0.size, float(atol))
+            atol_z[nr // 2:nr] = rate_atol
         for k, (a, b) in enumerate(zip(sc.bounds[:-1], sc.bounds[1:])):
             n_now = sc.seg_noise[k]
             if continuous:
@@ -184,7 +194,7 @@ class SolveIvpIntegrator:
             # the segment's end state is needed for the next one, so b is always evaluated
             t_eval = t_pts if (t_pts.size and abs(t_pts[-1] - b) <= 1e-12 * max(1.0, b)) else np.append(t_pts, b)
             t_eval = np.clip(t_eval, a, b)
-            sol = solve_ivp(rhs, (a, b), s, method=self.name, t_eval=t_eval, jac=jac, rtol=rtol, atol=atol,
+            sol = solve_ivp(rhs, (a, b), s, method=self.name, t_eval=t_eval, jac=jac, rtol=rtol, atol=atol_z,
                             max_step=max_step)
             counts["nlu"] += sol.nlu
             counts["segments"] += 1

@@ -7,7 +7,9 @@ The main job starts :class:`Warmup` before its designs; the child process compil
 the other core and writes the code to the cache of :mod:`lmihinf.sim._jit_cache`; the
 simulation then loads it in a fraction of a second. The kernels' types do not depend on
 the robot, so the child compiles with a stand-in chain and neither derives nor loads a
-model. With a warm cache the child only loads it and exits. A child that fails costs
+model, and it does not run the package's ``__init__`` modules either (:data:`_CHILD`):
+they import scipy and the whole library, a second or more before the compilation could
+start (``python -X importtime``). With a warm cache the child only loads it and exits. A child that fails costs
 nothing but its time: the simulation compiles in the main process then (with a progress
 line).
 
@@ -27,6 +29,19 @@ from . import _jit_cache
 
 __all__ = ["Warmup"]
 
+# The child's program: ``lmihinf`` and ``lmihinf.sim`` as bare packages (their directories
+# only), so that importing this module and the compiled kernels imports numpy and numba
+# but not the rest of lmihinf; numba's cache is keyed by the kernels' module and source
+# file, which are the same as in the parent.
+_CHILD = """import sys, types
+for name, path in (("lmihinf", {root!r}), ("lmihinf.sim", {sim!r})):
+    mod = types.ModuleType(name)
+    mod.__path__ = [path]
+    sys.modules[name] = mod
+from lmihinf.sim._warmup import main
+sys.exit(main())
+"""
+
 
 class Warmup:
     """A background process compiling the simulator's kernels into numba's disk cache."""
@@ -42,8 +57,8 @@ class Warmup:
         # the child must import this very lmihinf: numba keys its cache by the source
         # file's path, and ``python -m`` would prefer a checkout in the current directory
         # (README command 1 runs in the clone, the console script uses site-packages)
-        here = str(Path(__file__).resolve().parents[2])
-        code = f"import sys; sys.path.insert(0, {here!r}); from lmihinf.sim._warmup import main; sys.exit(main())"
+        sim = Path(__file__).resolve().parent
+        code = _CHILD.format(root=str(sim.parent), sim=str(sim))
         try:
             self.proc = subprocess.Popen([sys.executable, "-c", code], env=env,
                                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)

@@ -10,10 +10,10 @@ from __future__ import annotations
 import functools
 
 from .design import DEFAULT_WEIGHTS, THETA_STAR, design, poles_table, robot_loop_matrix
-from .manipulator import SIM_ATOL, SIM_RTOL
+from .manipulator import SIM_ATOL, SIM_RATE_ATOL, SIM_RTOL, SIM_TOLERANCES
 from .report import sim_metrics
 
-__all__ = ["DEFAULT_WEIGHTS", "SIM_RTOL", "SIM_ATOL", "THETA_STAR", "poles_table", "sim_metrics", "design",
+__all__ = ["DEFAULT_WEIGHTS", "SIM_RTOL", "SIM_ATOL", "SIM_RATE_ATOL", "SIM_TOLERANCES", "THETA_STAR", "poles_table", "sim_metrics", "design",
            "robot_loop_matrix", "robot", "simulate_scenario"]
 
 
@@ -31,4 +31,4 @@ def simulate_scenario(robot, K, *, t_final, seed):
     from ..sim import band_limited_noise, simulate
 
     noise = band_limited_noise(t_final, seed=seed, n_channels=robot.n_joints)
-    return simulate(robot, K, t_final=t_final, noise=noise, method="auto", rtol=SIM_RTOL, atol=SIM_ATOL)
+    return simulate(robot, K, t_final=t_final, noise=noise, method="auto", **SIM_TOLERANCES)

@@ -29,15 +29,28 @@ from .._errors import DimensionError
 from .design import PAPER_WEIGHTS, THETA_STAR, check_weights, design, manipulator_model, robot_loop_table
 from .report import render_markdown, sim_metrics, summary, write_json
 
-__all__ = ["run_manipulator", "sampling_study", "simulate_job", "SIM_RTOL", "SIM_ATOL"]
+__all__ = ["run_manipulator", "sampling_study", "simulate_job", "SIM_RTOL", "SIM_ATOL", "SIM_RATE_ATOL",
+           "SIM_TOLERANCES"]
 
 #: Integrator tolerances of the job's simulations (``simulate``'s own defaults are 1e-5,
-#: 1e-7). Measured over the first 5 s of the default job against LSODA at rtol 1e-10
-#: (compiled integrator): max errors theta 2.4e-5 rad, q 1.8e-6, tau 3.6e-4 N m, RMS
-#: tracking errors 1.5e-7 rad, three or more orders below the reported quantities (RMS
-#: errors ~1e-2 rad, max |q| 1e-4 .. 1e-2), in 0.73 times the steps of 1e-5 / 1e-7
-#: (8.1e-6 rad, 5.8e-7, 1.2e-4 N m); at 1e-4 / 1e-6: 8.4e-5 rad, 6.0e-6, 1.2e-3 N m.
-SIM_RTOL, SIM_ATOL = 3e-5, 3e-7
+#: 1e-7, the rates' atol equal to atol). The errors they give over the first 5 s of the
+#: default job against LSODA at rtol 1e-10 are the ``accuracy`` block of
+#: ``benchmarks/results/sim_speed.json`` (``compiled@job``); they must stay far below the
+#: reported quantities (RMS errors ~1e-2 rad, max |q| 1e-4 .. 1e-2).
+#: Why the rates have their own, larger absolute tolerance: with the positions' atol (rad)
+#: on the rates (rad/s), the error scale of a micro joint's rate fell to atol at each of
+#: its velocity reversals (the 285 rad/s loop mode makes them reverse ~90 times a second,
+#: each through the steep friction law), and the step size with it: most steps were
+#: limited by that one rate, near half of them at a reversal (an instrumented kernel,
+#: see the commit that introduced SIM_RATE_ATOL). A rate error of 30 atol over the
+#: 1/30 s of the loop's mid band is a position error of atol; with it the integration
+#: takes fewer steps, and rtol 1e-5 instead of 3e-5 keeps the theta and q errors below
+#: those of the former 3e-5 / 3e-7 (the measured alternatives:
+#: ``benchmarks/results/sim_tolerances.json``).
+SIM_RTOL, SIM_ATOL = 1e-5, 3e-7
+SIM_RATE_ATOL = 30 * SIM_ATOL
+#: ``simulate`` keywords of the job's tolerances.
+SIM_TOLERANCES = dict(rtol=SIM_RTOL, atol=SIM_ATOL, rate_atol=SIM_RATE_ATOL)
 
 
 def simulate_job(robot, K, *, t_final, seed, progress, label):
@@ -46,8 +59,8 @@ def simulate_job(robot, K, *, t_final, seed, progress, label):
 
     noise = band_limited_noise(t_final, seed=seed, n_channels=robot.n_joints)
     progress.start(label)
-    sim = simulate(robot, K, t_final=t_final, noise=noise, method="auto", rtol=SIM_RTOL, atol=SIM_ATOL,
-                   progress=progress)
+    sim = simulate(robot, K, t_final=t_final, noise=noise, method="auto", progress=progress,
+                   **SIM_TOLERANCES)
     return sim
 
 
