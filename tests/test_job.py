@@ -43,7 +43,7 @@ def test_quick_pipeline_writes_everything(quick_job):
     # background warm-up (the job waited for it in its own phase)
     assert r["simulation"]["stats"]["method"] == "compiled"
     for phase in ("derivation_simulation_model", "derivation_design_model", "design_default",
-                  "design_paper_weights", "compile_wait", "simulation", "figures", "total"):
+                  "design_paper_weights", "compile_wait", "simulation", "figures_designs", "figures", "total"):
         assert r["times"][phase] >= 0.0, phase
     assert r["default_design"]["robot_loop_simulation_model"]["stable"]
     assert not r["simulation"]["diverged"]

@@ -13,7 +13,8 @@ compiled by a background process (:class:`lmihinf.sim._warmup.Warmup`) started a
 job's start, so that on a first run the compilation overlaps the designs. Each
 simulation runs in a background thread (:mod:`lmihinf.study._sim_worker`) from the moment
 its controller is designed, so the default job's simulation overlaps the paper-weights
-design; ``compile_wait`` is how long that thread waited for the compilation (~0 on a warm
+design and the design figure (``figures_designs``, drawn by the main thread while it
+waits); ``compile_wait`` is how long that thread waited for the compilation (~0 on a warm
 cache) and ``simulation`` its own wall time.
 """
 
@@ -314,12 +315,16 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     pipe.run("save_designs", "", lambda: _save_designs(job))
     if sims:
         sims.submit_ready()
+    if figures and _no_matplotlib(job):
+        figures = False
+    if figures:
+        # while the simulations run on the other core (the integrator releases the GIL)
+        job.files += pipe.run("figures_designs", "writing the design figure", lambda: _design_figures(job))
+    if sims:
         job.sims = sims.collect(pipe.times)
         for key, sim in job.sims.items():
             np.savez(job.out / f"{key}.npz", **sim.to_arrays())
             job.files.append(f"{key}.npz")
-    if figures and _no_matplotlib(job):
-        figures = False
     if figures:
         job.files += pipe.run("figures", "writing the figures", lambda: _figures(job))
     report = _assemble(job, pipe.times)
@@ -401,14 +406,21 @@ def _no_matplotlib(job):
     return True
 
 
-def _figures(job):
+def _design_figures(job):
+    """``sigma.png``: the designs' closed-loop singular values (no simulation needed)."""
     from .. import plots
 
     labels = dict(default="default weights", paper_weights="paper's unit weights",
                   sampled=f"sampled, Ts = {job.sample_time:g} s" if job.sample_time else "")
     designs = [(f"{labels[k]} ({job.method})", d.result.closed_loop, d.result.gamma) for k, d in job.designs.items()]
-    files = plots.save_figures(job.out, job.sims.get("simulation"), designs,
-                               t_zoom=min(job.t_transient, job.t_final / 2))
+    return plots.save_figures(job.out, None, designs)
+
+
+def _figures(job):
+    """The simulation's figures (Figs. 5-7) and, for a damped design, its pole map."""
+    from .. import plots
+
+    files = plots.save_figures(job.out, job.sims.get("simulation"), None, t_zoom=min(job.t_transient, job.t_final / 2))
     if job.damped:
         import matplotlib.pyplot as plt
 
