@@ -36,7 +36,12 @@ What did not pay: ``NUMBA_OPT`` 1 or 2 changed the cold compile by less than the
 machine's noise, and 0 makes the kernels uncacheable (numba: "dynamic globals") and the
 simulation 15 times slower; the SLP vectorizer off changed nothing measurable; a Jacobian
 every 15, 60 or 120 accepted steps instead of 30 took more right-hand sides (10 s
-simulated: 336 929, 336 167, 364 217 against 324 148).
+simulated: 336 929, 336 167, 364 217 against 324 148). Neither did (default job, 5 and 10 s
+simulated, paired runs; the commit that gave the rates their own tolerance) keeping the LU
+while the proposed step grows by less than 1.2 or 1.5 times -- a third fewer LUs, a few
+per cent more steps, the same CPU time: the right-hand sides dominate a step -- nor ending
+steps at the edges of a predicted friction reversal (the tanh layer) and resuming with the
+step size from before it: 3 % fewer steps once the rates had their own absolute tolerance.
 
 Dynamics
 --------
