@@ -5,7 +5,7 @@ that the benchmark measures the simulator, not the LMI solver -- the two control
 the same problem to the same gamma), then simulates the paper's scenario (friction, noise
 seed 0) with each requested method in the same run and prints, per method, the wall time
 (total, and without the JIT compile or cache load of "compiled", reported separately as
-``compile_time``), the right-hand-side evaluations, Jacobians, segments and the steps,
+``compile_time``) and the CPU time of the simulating thread, the right-hand-side evaluations, Jacobians, segments and the steps,
 rejected steps and LU factorizations or matrix exponentials where the method counts them,
 the cost of one ``forward_dynamics`` call measured in the same run, the maximum |theta|
 and |q| difference to the first method over the common horizon, and the wall-time ratio
@@ -32,6 +32,7 @@ Usage::
 
 import argparse
 import json
+import os
 import pathlib
 import time
 
@@ -79,11 +80,16 @@ def main():
     for i, spec in enumerate(args.methods):
         method, tol = _tolerances(spec, args)
         T = args.ref_t_final if (i == 0 and args.ref_t_final) else args.t_final
+        cpu0 = time.thread_time()
         sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method, **tol)
+        cpu = time.thread_time() - cpu0
         st = sim.stats
         compile_time = st.get("compile_time", 0.0)
         row = dict(method=spec, method_run=st["method"], t_final=T, modes=args.modes, wall_time=st["wall_time"],
                    wall_per_simulated_s=st["wall_time"] / T, target_wall_per_simulated_s=0.1,
+                   # CPU seconds of this thread (the integration runs in it): less sensitive
+                   # to the shared machine's load than the wall time
+                   cpu_time=cpu, loadavg_1min=os.getloadavg()[0],
                    compile_time=compile_time, wall_time_excluding_compile=st["wall_time"] - compile_time,
                    **{k: st[k] for k in ("integrator", "nfev", "njev", "nlu", "segments", "steps", "rejected", "nexpm",
                                          "jacobian", "jac_age", "rtol", "atol", "rate_atol")
@@ -125,13 +131,12 @@ def main():
     out.parent.mkdir(parents=True, exist_ok=True)
     # the shared machine's load (1, 5, 15 min) when the runs ended: absolute times scale with it
     out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows, accuracy=accuracy, compile=compile_,
-                                   loadavg_1_5_15min=list(__import__("os").getloadavg())), indent=1, default=_plain)
+                                   loadavg_1_5_15min=list(os.getloadavg())), indent=1, default=_plain)
                    + "\n", encoding="utf-8")
 
 
 def _compile_once(cache):
     """Wall and CPU seconds of one child process compiling (or loading) the kernels."""
-    import os
     import resource
     import subprocess
     import sys
@@ -146,7 +151,7 @@ def _compile_once(cache):
     wall, cpu = (float(v) for v in done.stdout.split()[-2:])
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return dict(wall_s=wall, cpu_s=cpu, process_cpu_s=after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
-                loadavg_1min=__import__("os").getloadavg()[0])
+                loadavg_1min=os.getloadavg()[0])
 
 
 def _compile_runs(k):
