@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -65,19 +66,26 @@ def configure():
     return path
 
 
+# the scope below switches a process-wide numba setting: one thread in it at a time (the
+# job's simulations run in threads, lmihinf.study._sim_worker)
+_COMPILING = threading.RLock()
+
+
 @contextmanager
 def compiling():
     """numba compiles without LLVM's loop vectorizer inside this scope (imports numba).
 
     numba reads ``config.LOOP_VECTORIZE`` whenever it builds an LLVM pass pipeline, so the
     switch holds for what is compiled inside the scope only; the compiled code and numba's
-    cache do not record it (a cached kernel loads the same either way).
+    cache do not record it (a cached kernel loads the same either way). Threads enter the
+    scope one at a time.
     """
     from numba.core import config
 
-    old = config.LOOP_VECTORIZE
-    config.LOOP_VECTORIZE = False
-    try:
-        yield
-    finally:
-        config.LOOP_VECTORIZE = old
+    with _COMPILING:
+        old = config.LOOP_VECTORIZE
+        config.LOOP_VECTORIZE = False
+        try:
+            yield
+        finally:
+            config.LOOP_VECTORIZE = old

@@ -1,18 +1,19 @@
-"""The main job's simulations in a background thread, each started when its controller exists.
+"""The main job's simulations in background threads, each started when its controller exists.
 
 The compiled integrator releases the GIL while it integrates (``nogil``), so a simulation
 runs on the second core while the main thread designs the controllers that are only
 reported (the paper-weights design after the default one, ~2 s of
-``benchmarks/results/manipulator.json``) and writes their files. The thread first waits
-for the warm-up process that compiles the simulator (:class:`lmihinf.sim._warmup.Warmup`),
-so on a first run the compilation overlaps the designs as before. The main thread draws
-the progress line: :meth:`SimulationWorker.collect` shows the waiting and the simulation
-progress the thread recorded, and re-raises any error of the thread.
+``benchmarks/results/manipulator.json``) and writes their files, and two simulations (the
+continuous and the sampled controller's, ``--sample-time``) run on the two cores at once,
+each in its own thread. The threads first wait for the warm-up process that compiles the
+simulator (:class:`lmihinf.sim._warmup.Warmup`; the first one waits, the others find it
+done), so on a first run the compilation overlaps the designs as before. The main thread
+draws the progress line: :meth:`SimulationWorker.collect` shows the waiting and each
+simulation's progress in submission order, and re-raises any error of a thread.
 """
 
 from __future__ import annotations
 
-import queue
 import threading
 import time
 
@@ -50,7 +51,7 @@ class _Recorder:
 
 
 class SimulationWorker:
-    """One thread running ``fn(progress)`` jobs in submission order, after the warm-up.
+    """``fn(progress)`` jobs, each in its own thread once the warm-up is done.
 
     Parameters
     ----------
@@ -60,36 +61,32 @@ class SimulationWorker:
 
     def __init__(self, warmup):
         self._warmup = warmup
-        self._jobs = queue.Queue()
+        self._lock = threading.Lock()
         self._results = {}
         self._recorders = {}
         self._labels = {}
-        self._fns = {}
+        self._threads = []
         self.compile_wait = None    # the warm-up's result dict once waited for
         self.times = {}             # wall seconds of each simulation
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
 
     def submit(self, key, label, fn):
         """Run ``fn(progress)`` (a simulation) as ``key``; ``label`` names it on the progress line."""
         self._recorders[key] = _Recorder()
         self._labels[key] = label
-        self._fns[key] = fn
-        self._jobs.put(key)
+        thread = threading.Thread(target=self._run, args=(key, fn), daemon=True)
+        self._threads.append(thread)
+        thread.start()
 
-    def _run(self):
-        while True:
-            key = self._jobs.get()
-            if key is None:
-                return
-            try:
+    def _run(self, key, fn):
+        try:
+            with self._lock:  # one thread waits for the warm-up; the others find it done
                 if self.compile_wait is None:
                     self.compile_wait = self._warmup.wait()
-                t0 = time.perf_counter()
-                self._results[key] = ("ok", self._fns[key](self._recorders[key]))
-                self.times[key] = time.perf_counter() - t0
-            except BaseException as exc:  # re-raised in the main thread by collect()
-                self._results[key] = ("error", exc)
+            t0 = time.perf_counter()
+            self._results[key] = ("ok", fn(self._recorders[key]))
+            self.times[key] = time.perf_counter() - t0
+        except BaseException as exc:  # re-raised in the main thread by collect()
+            self._results[key] = ("error", exc)
 
     def collect(self, progress, message, compile_label="compiling the simulator (numba, first run only)"):
         """Wait for every submitted simulation; ``{key: result}`` in submission order.
@@ -97,7 +94,6 @@ class SimulationWorker:
         ``progress`` (a :class:`lmihinf.sim.Progress`) shows the compile wait, then each
         simulation's progress, ended by ``message(result)``.
         """
-        self._jobs.put(None)
         out = {}
         for key in list(self._labels):
             label = self._labels[key]
@@ -122,5 +118,6 @@ class SimulationWorker:
                 raise value
             progress.done(message(value))
             out[key] = value
-        self._thread.join()
+        for thread in self._threads:
+            thread.join()
         return out
