@@ -5,7 +5,7 @@ that the benchmark measures the simulator, not the LMI solver -- the two control
 the same problem to the same gamma), then simulates the paper's scenario (friction, noise
 seed 0) with each requested method in the same run and prints, per method, the wall time
 (total, and without the JIT compile or cache load of "compiled", reported separately as
-``compile_time``), the right-hand-side evaluations, Jacobians, segments and the steps,
+``compile_time``) and the CPU time of the simulating thread, the right-hand-side evaluations, Jacobians, segments and the steps,
 rejected steps and LU factorizations or matrix exponentials where the method counts them,
 the cost of one ``forward_dynamics`` call measured in the same run, the maximum |theta|
 and |q| difference to the first method over the common horizon, and the wall-time ratio
@@ -13,8 +13,8 @@ of every method to the first one (per simulated second: the first method may run
 shorter horizon, ``--ref-t-final``; its wall time is then scaled by the horizons' ratio and
 the ratio flagged so).
 
-A method ``M@job`` runs at the main job's tolerances (``lmihinf.job.SIM_RTOL``,
-``SIM_ATOL``) instead of ``--rtol``, ``--atol``.
+A method ``M@job`` runs at the main job's tolerances (``lmihinf.job.SIM_TOLERANCES``: rtol,
+atol and the rates' atol) instead of ``--rtol``, ``--atol``.
 
 Accuracy (``--accuracy-t-final T``, 0 to skip): every method is also run over the first T
 seconds and compared with LSODA at rtol 1e-10, atol 1e-12 (max |theta| and |q| errors).
@@ -32,6 +32,7 @@ Usage::
 
 import argparse
 import json
+import os
 import pathlib
 import time
 
@@ -77,17 +78,22 @@ def main():
     t_call = (time.perf_counter() - t0) / n_calls
     rows, first = [], None
     for i, spec in enumerate(args.methods):
-        method, rtol, atol = _tolerances(spec, args)
+        method, tol = _tolerances(spec, args)
         T = args.ref_t_final if (i == 0 and args.ref_t_final) else args.t_final
-        sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method,
-                       rtol=rtol, atol=atol)
+        cpu0 = time.thread_time()
+        sim = simulate(robot_s, K, t_final=T, noise=band_limited_noise(args.t_final, seed=0), method=method, **tol)
+        cpu = time.thread_time() - cpu0
         st = sim.stats
         compile_time = st.get("compile_time", 0.0)
         row = dict(method=spec, method_run=st["method"], t_final=T, modes=args.modes, wall_time=st["wall_time"],
                    wall_per_simulated_s=st["wall_time"] / T, target_wall_per_simulated_s=0.1,
+                   # CPU seconds of this thread (the integration runs in it): less sensitive
+                   # to the shared machine's load than the wall time
+                   cpu_time=cpu, loadavg_1min=os.getloadavg()[0],
                    compile_time=compile_time, wall_time_excluding_compile=st["wall_time"] - compile_time,
                    **{k: st[k] for k in ("integrator", "nfev", "njev", "nlu", "segments", "steps", "rejected", "nexpm",
-                                         "jacobian", "jac_age", "rtol", "atol") if k in st},
+                                         "jacobian", "jac_age", "rtol", "atol", "rate_atol")
+                                      if k in st},
                    forward_dynamics_us=t_call * 1e6,
                    # the Python forward_dynamics; the compiled path evaluates its own kernel
                    fraction_in_forward_dynamics=None if st["method"] == "compiled" else st["nfev"] * t_call / st["wall_time"],
@@ -112,9 +118,9 @@ def main():
         accuracy = dict(t_final=Ta, reference="LSODA rtol 1e-10 atol 1e-12", reference_wall_time=ref.stats["wall_time"],
                         runs=[])
         for spec in args.methods:
-            method, rtol, atol = _tolerances(spec, args)
-            sim = simulate(robot_s, K, method=method, rtol=rtol, atol=atol, **kw)
-            accuracy["runs"].append(dict(method=spec, rtol=rtol, atol=atol, max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
+            method, tol = _tolerances(spec, args)
+            sim = simulate(robot_s, K, method=method, **tol, **kw)
+            accuracy["runs"].append(dict(method=spec, **tol, steps=sim.stats.get("steps"), max_abs_theta_error=float(np.abs(sim.theta - ref.theta).max()),
                                          max_abs_q_error=float(np.abs(sim.q - ref.q).max()),
                                          wall_time=sim.stats["wall_time"]))
         print(json.dumps(accuracy, default=_plain), flush=True)
@@ -125,13 +131,12 @@ def main():
     out.parent.mkdir(parents=True, exist_ok=True)
     # the shared machine's load (1, 5, 15 min) when the runs ended: absolute times scale with it
     out.write_text(json.dumps(dict(model_load_s=t_model, runs=rows, accuracy=accuracy, compile=compile_,
-                                   loadavg_1_5_15min=list(__import__("os").getloadavg())), indent=1, default=_plain)
+                                   loadavg_1_5_15min=list(os.getloadavg())), indent=1, default=_plain)
                    + "\n", encoding="utf-8")
 
 
 def _compile_once(cache):
     """Wall and CPU seconds of one child process compiling (or loading) the kernels."""
-    import os
     import resource
     import subprocess
     import sys
@@ -146,7 +151,7 @@ def _compile_once(cache):
     wall, cpu = (float(v) for v in done.stdout.split()[-2:])
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return dict(wall_s=wall, cpu_s=cpu, process_cpu_s=after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime,
-                loadavg_1min=__import__("os").getloadavg()[0])
+                loadavg_1min=os.getloadavg()[0])
 
 
 def _compile_runs(k):
@@ -170,14 +175,14 @@ def _compile_runs(k):
 
 
 def _tolerances(spec, args):
-    """``"method"`` at ``--rtol/--atol``, or ``"method@job"`` at the job's tolerances
-    (:data:`lmihinf.job.SIM_RTOL`, :data:`lmihinf.job.SIM_ATOL`)."""
-    from lmihinf.job import SIM_ATOL, SIM_RTOL
+    """``(method, simulate's tolerance keywords)``: ``"method"`` at ``--rtol/--atol``, or
+    ``"method@job"`` at the job's tolerances (:data:`lmihinf.job.SIM_TOLERANCES`)."""
+    from lmihinf.job import SIM_TOLERANCES
 
     method, _, tol = spec.partition("@")
     if tol not in ("", "job"):
         raise SystemExit(f"--methods: {spec!r}: expected METHOD or METHOD@job")
-    return (method, SIM_RTOL, SIM_ATOL) if tol == "job" else (method, args.rtol, args.atol)
+    return (method, dict(SIM_TOLERANCES)) if tol == "job" else (method, dict(rtol=args.rtol, atol=args.atol))
 
 
 if __name__ == "__main__":
