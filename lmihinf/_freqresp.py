@@ -59,6 +59,9 @@ _BATCH_ELEMENTS = 2 ** 20
 # this order, and done point by point (O(n^2)) beyond: at n = 128 the batched LU took 3x
 # the time of the triangular solves, at n = 8 the loop 5x that of the batch
 _SCREEN_BATCH_N = 32
+# the modal screen is used at a point only where its estimated relative error is below
+# this (the level-set iteration's last screening compares against 1e-6 of the level)
+_SCREEN_RTOL = 1e-7
 # a plain solve is kept when its estimated relative error is below this (far below
 # hinfnorm's rtol; the twice-precision path is ~10x the cost)
 _PLAIN_RTOL = 1e-13
@@ -197,8 +200,9 @@ class Response:
         self.poles = np.linalg.eigvals(A) if lam is None else lam
         try:
             lam_e, V = np.linalg.eig(A)
-            if np.linalg.cond(V) < 1e6:
-                self._modal = (lam_e, C @ V, np.linalg.solve(V, B))
+            kv = np.linalg.cond(V)
+            if kv < 1e6:
+                self._modal = (lam_e, C @ V, np.linalg.solve(V, B), kv ** 2 * _EPS * norm2(A))
         except np.linalg.LinAlgError:
             self._modal = None
 
@@ -335,6 +339,20 @@ class Response:
     # -- screening --------------------------------------------------------------------
     def screen(self, points):
         """Approximate ``sigma_max`` at many points (backward error ``~ eps ||A||``)."""
+        return self._screen(points, False)
+
+    def screen_bound(self, points):
+        """:meth:`screen` plus an estimate of its error: a value the exact ``sigma_max``
+        is not expected to exceed, for excluding points from exact evaluation.
+
+        The screen is exact for a perturbed ``A + E``, ``||E|| ~ eps ||A||``; to first
+        order ``G`` then moves by ``||C (pI - A)^{-1}|| ||E|| ||(pI - A)^{-1} B||``, which
+        next to a nearly defective slow pole is far above ``sigma_max`` itself (a squared
+        near-integrator weight under a fast controller: the screen 3.5 % low at the
+        peak, tests/test_hinfnorm_stress.py)."""
+        return self._screen(points, True)
+
+    def _screen(self, points, bound):
         points = np.asarray(points, complex)
         out = np.empty(points.size)
         fin = np.isfinite(points)
@@ -344,12 +362,23 @@ class Response:
             out[fin] = d
             return out
         P = points[fin]
+        idx = np.flatnonzero(fin)
         if self._modal is not None:
-            lam, CV, VB = self._modal
-            W = 1.0 / (P[:, None] - lam[None, :])
+            lam, CV, VB, err = self._modal
+            # The eigendecomposition is exact for A + E, ||E|| ~ cond(V) eps ||A||, so the
+            # modal sum errs by about cond(V)^2 eps ||A|| / min |p - lambda| relative: next
+            # to a nearly defective slow pair (a squared near-integrator weight under a
+            # fast controller, tests/test_hinfnorm_stress.py) 3.5 % low, below the safety
+            # pass's margin. Such points go through the Schur form.
+            dist = np.min(np.abs(P[:, None] - lam[None, :]), axis=1)
+            good = err < _SCREEN_RTOL * dist
+            W = 1.0 / (P[good, None] - lam[None, :])
             G = np.einsum("qn,kn,nm->kqm", CV, W, VB) + self.D[None, :, :]
-            out[fin] = np.linalg.svd(G, compute_uv=False)[:, 0] if G.size else 0.0
-            return out
+            sig = np.linalg.svd(G, compute_uv=False)[:, 0] if G.size else np.zeros(int(good.sum()))
+            out[idx[good]] = sig * (1.0 + _SCREEN_RTOL) if bound else sig
+            if good.all():
+                return out
+            P, idx = P[~good], idx[~good]
         if self._schur is None:  # computed on first need only
             Ts, Zs = sla.schur(self.A.astype(complex), output="complex")
             self._schur = (Ts, Zs.conj().T @ self.B, self.C @ Zs)
@@ -362,5 +391,18 @@ class Response:
                                 np.broadcast_to(ZB, (P.size,) + ZB.shape))
         else:
             X = np.stack([sla.solve_triangular(p * np.eye(n) - Ts, ZB, check_finite=False) for p in P])
-        out[fin] = _sigma_max(CZ[None] @ X + self.D[None])
+        out[idx] = _sigma_max(CZ[None] @ X + self.D[None])
+        if bound:
+            out[idx] += self._screen_error(Ts, CZ, P, X)
         return out
+
+    def _screen_error(self, Ts, CZ, P, X):
+        """First-order error of the Schur screen at the points ``P`` (``X`` its solves):
+        ``8 n eps ||Ts|| ||CZ (pI - Ts)^{-1}|| ||X||`` plus the rounding of ``C x``."""
+        n = self.n
+        M = P[:, None, None] * np.eye(n)[None] - Ts[None]
+        Y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(CZ.T, (P.size,) + CZ.T.shape))
+        ny = np.linalg.norm(Y, axis=(1, 2))
+        nx = np.linalg.norm(X, axis=(1, 2))
+        nt = np.linalg.norm(Ts, 1)
+        return 8 * n * _EPS * (nt * ny * nx + np.linalg.norm(CZ) * nx)

@@ -496,7 +496,7 @@ def _level_set(S, g_lb, w_pk, H, r, dt, attained=True, plain=True):
         if vals.max() <= (1.0 + r) * g_lb and idx.size < mids.size:
             # the screening only orders the midpoints: before stopping, evaluate exactly
             # every midpoint whose screened value is near or above the level
-            approx = S.resp.screen(_points(mids, dt))
+            approx = S.resp.screen_bound(_points(mids, dt))
             near = np.flatnonzero(approx >= (1.0 - 1e-6) * g_lb)
             near = np.setdiff1d(near, idx)
             if near.size:
@@ -529,9 +529,9 @@ def _safety_pass(S, lam, g_lb, dt):
     w = _windows(lam, dt)
     if w.size == 0:
         return None
-    approx = S.resp.screen(_points(w, dt))
-    # the screen's error can reach 1e-3 relative next to near-cancelled slow poles (see
-    # _Search.promising): candidates within 1e-2 of the bound get the exact evaluation
+    # the screen with its error estimate (Response.screen_bound): a window is left out
+    # only where even that is more than 1e-2 below the bound
+    approx = S.resp.screen_bound(_points(w, dt))
     cand = np.flatnonzero(approx >= (1.0 - 1e-2) * g_lb)
     # every window within 1e-2, not the best few by the screen: next to a double pole at
     # z = 1 - 1e-7 the screen ranked the peak's window below the eighth (1.7e-6 missed)
@@ -651,6 +651,9 @@ class _Scaled:
 
     def screen(self, points):
         return self.S.resp.screen(points) / self.f
+
+    def screen_bound(self, points):
+        return self.S.resp.screen_bound(points) / self.f
 
     def exact_many(self, w, below=None, every=False):
         return self.S.exact_many(w, None if below is None else below * self.f, every) / self.f

@@ -242,6 +242,14 @@ def flat_top_closed_loop():
                 "synthesis stress member pole1e-5/A=1e-4/W1^2/SKS closed loop, flat top")
 
 
+def slow_double_pole_closed_loop():
+    """A peak at 1.7e-5 rad/s beside a double pole at -1e-5 under a controller pole at
+    -8.8e3 (tests/data/synthesis_closed_loops_2026-12-18.md)."""
+    d = np.load(_DATA / "lag2_w1sq_riccati_closed_loop.npz")
+    return Case("lag2_w1sq_riccati_cl", d["A"], d["B"], d["C"], d["D"], 0.0, "slow",
+                "synthesis stress member lag2/A=1e-6/W1^2/SKS closed loop, peak next to s = -1e-5")
+
+
 def norm_family(fast):
     """The stress family: list of :class:`Case` (``fast``: the CI subset)."""
     if fast:

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from hp_reference import hp_hinfnorm, hp_sigma_max
-from stress_norm import (flat_top_closed_loop, norm_family, sampled_double_pole_closed_loop, tf1_closed_loop,
-                         twomass_dc_closed_loop)
+from stress_norm import (flat_top_closed_loop, norm_family, sampled_double_pole_closed_loop,
+                         slow_double_pole_closed_loop, tf1_closed_loop, twomass_dc_closed_loop)
 
 from lmihinf.analysis import hinfnorm
 
@@ -56,9 +56,12 @@ def test_fast_family_matches_hp_reference(case):
 # - a sampled double weight pole at z = 1 - 1e-7: 1.4601747 at 0.855 rad/s returned, the
 #   peak is 1.4601772 at 1.73e-4 rad/s;
 # - two flat maxima: 2.14439887 at 3.334 rad/s (a window point) returned, the higher one,
-#   2.14439892 at 3.057 rad/s, lies between two window points.
+#   2.14439892 at 3.057 rad/s, lies between two window points;
+# - a double pole at -1e-5 under a controller pole at -8.8e3, where the screen is 3.5 %
+#   low: 1.47392303 at 11.6 rad/s returned, the peak is 1.47393132 at 1.732e-5 rad/s.
 _MISSED_PEAKS = [(tf1_closed_loop, 0.003918), (twomass_dc_closed_loop, 0.0),
-                 (sampled_double_pole_closed_loop, 1.7317e-4), (flat_top_closed_loop, 3.0572206717)]
+                 (sampled_double_pole_closed_loop, 1.7317e-4), (flat_top_closed_loop, 3.0572206717),
+                 (slow_double_pole_closed_loop, 1.732044e-5)]
 
 
 @pytest.mark.parametrize("loop, w_peak", _MISSED_PEAKS, ids=[f.__name__ for f, _ in _MISSED_PEAKS])
@@ -116,3 +119,16 @@ def test_ill_conditioned_closed_loop_plain_steps_end_exact():
     ref, _ = hp_hinfnorm(A, B, C, D)
     np.testing.assert_allclose(g, ref, rtol=1e-10, atol=0)
     np.testing.assert_allclose(hp_sigma_max(A, B, C, D, 0.0, w), g, rtol=1e-12, atol=0)
+
+
+def test_screen_bound_is_not_below_the_exact_value():
+    # Response.screen_bound adds the Schur screen's first-order error: next to the double
+    # pole of slow_double_pole_closed_loop the screen alone is 3.5 % low, the bound not
+    from lmihinf._freqresp import Response
+
+    case = slow_double_pole_closed_loop()
+    R = Response(*case.system[:4])
+    s = 1j * np.array([1e-5, 1.5e-5, 1.732044e-5, 2e-5, 4e-5])
+    exact = R.exact_many(s, every=True)
+    assert R.screen(s)[2] < (1 - 1e-2) * exact[2]       # at the peak: what the safety pass had trusted
+    assert np.all(R.screen_bound(s) >= exact * (1 - 1e-12))
