@@ -196,3 +196,16 @@ def test_unresolved_boundary_pole_classification():
     assert not ss.unresolved_boundary_pole(find["lag2/A=1e-08/W1/W2=lead/SKS/dt=0.01/similar"])
     assert not ss.unresolved_boundary_pole(find["pole1e-5/A=1e-08/W1/W2=const/SKS/dt=0/augw"])
     assert not ss.unresolved_boundary_pole(find["lag3/A=0.01/W1^2/W2=const/SKST/dt=0.1/augw"])
+
+
+def test_controller_from_the_balanced_coordinates_when_the_schur_one_fails():
+    # lmihinf.riccati._coordinates: a double weight pole at -1e-8 (lag2/A=1e-8/W1^2,
+    # continuous): the central controller from the Schur coordinates' X_inf, Y_inf fails
+    # verification at every backoff (norm 1.83 for a bound of 1.474); the one from the
+    # balanced coordinates at the first backoff is verified, and its claim holds at 30 digits
+    m = next(m for m in ss.members() if m.key == "lag2/A=1e-08/W1^2/W2=const/SKS/dt=0/augw")
+    pl, P = _plant(m)
+    r = _riccati(P)
+    assert r.stats["coordinates"] == "balanced" and r.stats["backoff"] == lmihinf.DEFAULT_SETTINGS.riccati_backoff
+    assert any("Schur coordinates" in n for n in r.stats["notes"])
+    assert r.gamma >= ss.hp_norm(pl, _K(r)) * (1.0 - 1e-8)

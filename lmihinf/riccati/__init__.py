@@ -115,7 +115,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         settings = DEFAULT_SETTINGS
     t_start = time.perf_counter()
     times = {}
-    N, bilinear, scale = _prepared(P, settings, times)
+    N, bilinear, scale, Pc = _prepared(P, settings, times)
 
     t = time.perf_counter()
     given = None
@@ -135,45 +135,49 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     notes = []
     last_ver = last_exc = None
     for factor in (_RECOVERY_FACTORS[:1] if given is not None else _RECOVERY_FACTORS):
-        t = time.perf_counter()
         backoff = settings.riccati_backoff * factor
-        if given is not None:
-            g_design, feas = float(gamma), given
-        else:
-            # gamma_opt = 0 (within atol): back off relative to the plant's scale instead
-            g_design = (1.0 + backoff) * gamma_opt if gamma_opt > atol else backoff * scale
-            feas = feasibility(N, g_design, settings)
-            evals.append((float(g_design), bool(feas.feasible), feas.reason))
-            if not feas.feasible:
-                notes.append(f"design gamma {g_design:.10g} infeasible ({feas.reason})")
+        # gamma_opt = 0 (within atol): back off relative to the plant's scale instead
+        g_design = float(gamma) if given is not None else \
+            ((1.0 + backoff) * gamma_opt if gamma_opt > atol else backoff * scale)
+        for k, Nc in enumerate(_coordinates(N, Pc, settings)):
+            t = time.perf_counter()
+            if given is not None and k == 0:
+                feas = given
+            else:
+                feas = feasibility(Nc, g_design, settings)
+                evals.append((float(g_design), bool(feas.feasible), feas.reason))
+                if not feas.feasible:
+                    times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
+                    notes.append(f"design gamma {g_design:.10g} infeasible ({feas.reason})")
+                    continue
+            try:
+                K, X, Y = _controller(Nc, feas, bilinear, P.dt, settings)
+            except AssumptionError as exc:
+                last_exc = exc
+                notes.append(f"backoff {backoff:g}: {exc}")
                 continue
-        try:
-            K, X, Y = _controller(N, feas, bilinear, P.dt, settings)
-        except AssumptionError as exc:
-            last_exc = exc
-            notes.append(f"backoff {backoff:g}: {exc}")
-            continue
-        finally:
-            times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
-        checks = dict(reason=feas.reason, margins=feas.margins, gamma_lower=lo,
-                      parrott_bound=N.parrott, backoff=backoff)
-        CL, ver, tv = verify_controller(P, K, g_design, settings, riccati_checks=checks,
-                                        notes=tuple(notes))
-        times["verify"] = times.get("verify", 0.0) + tv
-        last_ver = ver
-        if ver.passed:
-            gamma_opt = _consistent_optimum(gamma_opt, ver.hinf_norm, lo, evals, notes)
-            times["total"] = time.perf_counter() - t_start
-            stats = dict(method="riccati", status="verified", solves=[  # the common schema (lmihinf._stats)
-                             dict(phase="gamma_search", status="feasible" if f else "infeasible", gamma=g, reason=r)
-                             for g, f, r in evals], gamma_iterations=len(evals), evaluations=evals,
-                         gamma_lower=lo, gamma_upper=gamma_opt, parrott_bound=N.parrott,
-                         backoff=backoff, bilinear=bilinear["kind"], times=times,
-                         design_margins=_design_margins(feas), notes=list(notes))
-            return HinfResult(K=K, gamma=ver.hinf_norm, gamma_opt=gamma_opt, closed_loop=CL,
-                              method="riccati", certificate=dict(X=X, Y=Y), verification=ver,
-                              stats=stats, plant=P, gamma_design=g_design)
-        notes.append(f"backoff {backoff:g}: {ver.summary()}")
+            finally:
+                times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
+            checks = dict(reason=feas.reason, margins=feas.margins, gamma_lower=lo,
+                          parrott_bound=N.parrott, backoff=backoff)
+            CL, ver, tv = verify_controller(P, K, g_design, settings, riccati_checks=checks,
+                                            notes=tuple(notes))
+            times["verify"] = times.get("verify", 0.0) + tv
+            last_ver = ver
+            if ver.passed:
+                gamma_opt = _consistent_optimum(gamma_opt, ver.hinf_norm, lo, evals, notes)
+                times["total"] = time.perf_counter() - t_start
+                stats = dict(method="riccati", status="verified", solves=[  # the common schema (lmihinf._stats)
+                                 dict(phase="gamma_search", status="feasible" if f else "infeasible", gamma=g, reason=r)
+                                 for g, f, r in evals], gamma_iterations=len(evals), evaluations=evals,
+                             gamma_lower=lo, gamma_upper=gamma_opt, parrott_bound=N.parrott,
+                             backoff=backoff, bilinear=bilinear["kind"], times=times,
+                             coordinates=("schur", "balanced")[k],
+                             design_margins=_design_margins(feas), notes=list(notes))
+                return HinfResult(K=K, gamma=ver.hinf_norm, gamma_opt=gamma_opt, closed_loop=CL,
+                                  method="riccati", certificate=dict(X=X, Y=Y), verification=ver,
+                                  stats=stats, plant=P, gamma_design=g_design)
+            notes.append(f"backoff {backoff:g} ({('Schur', 'balanced')[k]} coordinates): {ver.summary()}")
     if last_ver is None and last_exc is not None:
         raise last_exc
     raise VerificationError(
@@ -181,9 +185,25 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         verification=last_ver)
 
 
+def _coordinates(N, Pc, settings):
+    """The normalized plants a controller is built from, in order: ``N`` (Schur
+    coordinates, where the gamma-iteration ran), then the plant in its balanced
+    coordinates alone, built only if asked for.
+
+    Why the second: on the squared near-integrator weights of the synthesis stress family
+    (a double weight pole at -1e-8, lag2 and lag3/A=1e-8/W1^2, continuous), the central
+    controller from the Schur coordinates' X_inf, Y_inf failed verification at every
+    backoff (norm 1.83 for a bound of 1.474), the one from the balanced coordinates
+    passes at the first (tests/test_stress_synthesis.py); the Schur coordinates' optimum
+    is the accurate one (tests/test_hp_optimum.py), and the controller is verified either way.
+    """
+    yield N
+    yield normalize(Pc, settings, schur=False)
+
+
 def _prepared(P, settings, times):
     """The assumptions checked, the continuous image, the normalized plant:
-    ``(N, bilinear, scale)``; the phases' seconds into ``times``."""
+    ``(N, bilinear, scale, Pc)``; the phases' seconds into ``times``."""
     t = time.perf_counter()
     require_regular(P, settings)
     times["assumptions"] = time.perf_counter() - t
@@ -191,7 +211,7 @@ def _prepared(P, settings, times):
     Pc, bilinear = _continuous_image(P, settings)
     N = normalize(Pc, settings)
     times["normalize"] = time.perf_counter() - t
-    return N, bilinear, max(Pc.scale(), np.finfo(float).tiny)
+    return N, bilinear, max(Pc.scale(), np.finfo(float).tiny), Pc
 
 
 def optimum(P, settings=DEFAULT_SETTINGS):
@@ -204,7 +224,7 @@ def optimum(P, settings=DEFAULT_SETTINGS):
     bracket's lower end (not a proof). Raises as :func:`synthesize` does on the
     assumptions.
     """
-    N, _, scale = _prepared(P, settings, {})
+    N, _, scale, _ = _prepared(P, settings, {})
     lo, best, evals = gamma_search(N, settings, scale=scale)
     return float(best.gamma), float(lo), evals
 
@@ -220,7 +240,7 @@ def optimum_certificates(P, settings=DEFAULT_SETTINGS):
     """
     if P.dt != 0:
         raise DimensionError("optimum_certificates: a continuous-time plant is required")
-    N, _, scale = _prepared(P, settings, {})
+    N, _, scale, _ = _prepared(P, settings, {})
     _, best, _ = gamma_search(N, settings, scale=scale)
     return float(best.gamma), N.user_X(best.X), N.user_Y(best.Y)
 

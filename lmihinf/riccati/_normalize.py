@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import schur
+from scipy.linalg import schur as real_schur
 
 from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
 
@@ -92,7 +92,7 @@ def _rank_error(name, shape, smin, smax, scale, tol, kind, meaning):
         f"method requires it; {LMI_HINT}.")
 
 
-def normalize(P, settings):
+def normalize(P, settings, schur=True):
     """Normalize a continuous-time GeneralizedPlant (or its bilinear image).
 
     Parameters
@@ -101,6 +101,10 @@ def normalize(P, settings):
     settings : Settings
         ``rank_rtol`` decides the ranks of D12 and D21 relative to the largest D block
         (as :func:`lmihinf.check_assumptions` does).
+    schur : bool
+        The states in Schur coordinates (:func:`_state_coordinates`); False: the diagonal
+        balancing alone (the controller's second coordinates, see
+        :func:`lmihinf.riccati.synthesize`).
 
     Returns
     -------
@@ -133,7 +137,7 @@ def normalize(P, settings):
         raise _rank_error("D21", D21.shape, S21[-1], S21[0], scale, tol, "no full row rank",
                           "some measurements are not corrupted by noise directly (singular "
                           "filtering problem)")
-    S, Si, A, (B1, B2), (C1, C2) = _state_coordinates(A, (B1, B2), (C1, C2))
+    S, Si, A, (B1, B2), (C1, C2) = _state_coordinates(A, (B1, B2), (C1, C2), schur)
     # D12 = U12[:, :nu] S12 V12^T: u = V12 S12^{-1} u~, z~ = [U12[:, nu:], U12[:, :nu]]^T z
     Uz = np.hstack([U12[:, nu:], U12[:, :nu]])
     Tu = V12t.T / S12[None, :]
@@ -168,9 +172,10 @@ def _balanced(A, Bs, Cs):
             tuple(C * s[None, :] for C in Cs))
 
 
-def _state_coordinates(A, Bs, Cs):
+def _state_coordinates(A, Bs, Cs, schur=True):
     """The Riccati method's state coordinates: ``x = S x~`` with ``S = diag(s1) Q diag(s2)``,
-    Q the real Schur vectors of the balanced A; returns ``(S, S^{-1}, A~, Bs~, Cs~)``.
+    Q the real Schur vectors of the balanced A (``schur=False``: ``S = diag(s1)``);
+    returns ``(S, S^{-1}, A~, Bs~, Cs~)``.
 
     Why Schur coordinates: a similar realization of a plant with a defective weight pole
     (tests/stress_synthesis.py, lag3/A=1e-4/W1^2/SKS/similar: a double pole at -1e-3 that
@@ -186,7 +191,9 @@ def _state_coordinates(A, Bs, Cs):
     if nx == 0:
         return np.eye(0), np.eye(0), A, Bs, Cs
     s1, A, Bs, Cs = _balanced(A, Bs, Cs)
-    T, Q = schur(A, output="real")
+    if not schur:
+        return np.diag(s1), np.diag(1.0 / s1), A, Bs, Cs
+    T, Q = real_schur(A, output="real")
     Bs, Cs = tuple(Q.T @ B for B in Bs), tuple(C @ Q for C in Cs)
     s2, T, Bs, Cs = _balanced(T, Bs, Cs)
     # S^{-1} = diag(s2)^{-1} Q^T diag(s1)^{-1} (Q orthogonal to round-off)
