@@ -218,7 +218,10 @@ def run_synthesis(plants, args, log, rows, save):
                 v = o["value"]
                 row.update(claim=v["claim"], gamma_opt=v["gamma_opt"], hp_norm=hps.get(tool),
                            seconds=v["seconds"],
-                           gap=None if ref is None else (v["gamma_opt"] - ref) / ref,
+                           # relative to the reference; absolute where it is 0 (NN10: a closed
+                           # loop that is zero at 30 digits)
+                           gap=None if ref is None else (v["gamma_opt"] - ref) / ref if ref > 0
+                           else v["gamma_opt"] - ref,
                            outcome=_judge(o, hps.get(tool), ref, args.gamma_rtol))
             else:
                 row.update(outcome=_error_outcome(tool, o),
