@@ -132,57 +132,74 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
             f"gamma_opt = {gamma_opt:.10g} (Riccati gamma-iteration)")
     atol = settings.riccati_gamma_atol * scale
 
-    notes = []
-    last_ver = last_exc = None
+    ctx = dict(P=P, N=N, bilinear=bilinear, lo=lo, evals=evals, times=times, notes=[], t_start=t_start,
+               gamma_opt=gamma_opt, last_ver=None, last_exc=None)
     for factor in (_RECOVERY_FACTORS[:1] if given is not None else _RECOVERY_FACTORS):
         backoff = settings.riccati_backoff * factor
         # gamma_opt = 0 (within atol): back off relative to the plant's scale instead
         g_design = float(gamma) if given is not None else \
             ((1.0 + backoff) * gamma_opt if gamma_opt > atol else backoff * scale)
         for k, Nc in enumerate(_coordinates(N, Pc, settings)):
-            t = time.perf_counter()
-            if given is not None and k == 0:
-                feas = given
-            else:
-                feas = feasibility(Nc, g_design, settings)
-                evals.append((float(g_design), bool(feas.feasible), feas.reason))
-                if not feas.feasible:
-                    times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
-                    notes.append(f"design gamma {g_design:.10g} infeasible ({feas.reason})")
-                    continue
-            try:
-                K, X, Y = _controller(Nc, feas, bilinear, P.dt, settings)
-            except AssumptionError as exc:
-                last_exc = exc
-                notes.append(f"backoff {backoff:g}: {exc}")
-                continue
-            finally:
-                times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
-            checks = dict(reason=feas.reason, margins=feas.margins, gamma_lower=lo,
-                          parrott_bound=N.parrott, backoff=backoff)
-            CL, ver, tv = verify_controller(P, K, g_design, settings, riccati_checks=checks,
-                                            notes=tuple(notes))
-            times["verify"] = times.get("verify", 0.0) + tv
-            last_ver = ver
-            if ver.passed:
-                gamma_opt = _consistent_optimum(gamma_opt, ver.hinf_norm, lo, evals, notes)
-                times["total"] = time.perf_counter() - t_start
-                stats = dict(method="riccati", status="verified", solves=[  # the common schema (lmihinf._stats)
-                                 dict(phase="gamma_search", status="feasible" if f else "infeasible", gamma=g, reason=r)
-                                 for g, f, r in evals], gamma_iterations=len(evals), evaluations=evals,
-                             gamma_lower=lo, gamma_upper=gamma_opt, parrott_bound=N.parrott,
-                             backoff=backoff, bilinear=bilinear["kind"], times=times,
-                             coordinates=("schur", "balanced")[k],
-                             design_margins=_design_margins(feas), notes=list(notes))
-                return HinfResult(K=K, gamma=ver.hinf_norm, gamma_opt=gamma_opt, closed_loop=CL,
-                                  method="riccati", certificate=dict(X=X, Y=Y), verification=ver,
-                                  stats=stats, plant=P, gamma_design=g_design)
-            notes.append(f"backoff {backoff:g} ({('Schur', 'balanced')[k]} coordinates): {ver.summary()}")
-    if last_ver is None and last_exc is not None:
-        raise last_exc
+            feas = given if given is not None and k == 0 else _design_feasibility(Nc, g_design, settings, ctx)
+            if feas is not None:
+                result = _verified_design(Nc, feas, g_design, backoff, k, settings, ctx)
+                if result is not None:
+                    return result
+    if ctx["last_ver"] is None and ctx["last_exc"] is not None:
+        raise ctx["last_exc"]
     raise VerificationError(
-        "Riccati central controller failed verification at every backoff tried: " + "; ".join(notes),
-        verification=last_ver)
+        "Riccati central controller failed verification at every backoff tried: " + "; ".join(ctx["notes"]),
+        verification=ctx["last_ver"])
+
+
+_COORDINATES = ("Schur", "balanced")
+
+
+def _design_feasibility(Nc, g_design, settings, ctx):
+    """The Glover-Doyle test at ``g_design`` in the coordinates ``Nc``; None (and a note)
+    when it fails."""
+    t = time.perf_counter()
+    feas = feasibility(Nc, g_design, settings)
+    ctx["evals"].append((float(g_design), bool(feas.feasible), feas.reason))
+    ctx["times"]["controller"] = ctx["times"].get("controller", 0.0) + time.perf_counter() - t
+    if feas.feasible:
+        return feas
+    ctx["notes"].append(f"design gamma {g_design:.10g} infeasible ({feas.reason})")
+    return None
+
+
+def _verified_design(Nc, feas, g_design, backoff, k, settings, ctx):
+    """The central controller from ``feas`` in the coordinates ``Nc`` (``k``: their index
+    in :data:`_COORDINATES`), verified on the plant: the HinfResult, or None (and a
+    note) when it cannot be built or fails verification."""
+    P, times, notes, evals, lo = ctx["P"], ctx["times"], ctx["notes"], ctx["evals"], ctx["lo"]
+    t = time.perf_counter()
+    try:
+        K, X, Y = _controller(Nc, feas, ctx["bilinear"], P.dt, settings)
+    except AssumptionError as exc:
+        ctx["last_exc"] = exc
+        notes.append(f"backoff {backoff:g}: {exc}")
+        return None
+    finally:
+        times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
+    checks = dict(reason=feas.reason, margins=feas.margins, gamma_lower=lo,
+                  parrott_bound=ctx["N"].parrott, backoff=backoff)
+    CL, ver, tv = verify_controller(P, K, g_design, settings, riccati_checks=checks, notes=tuple(notes))
+    times["verify"] = times.get("verify", 0.0) + tv
+    ctx["last_ver"] = ver
+    if not ver.passed:
+        notes.append(f"backoff {backoff:g} ({_COORDINATES[k]} coordinates): {ver.summary()}")
+        return None
+    gamma_opt = _consistent_optimum(ctx["gamma_opt"], ver.hinf_norm, lo, evals, notes)
+    times["total"] = time.perf_counter() - ctx["t_start"]
+    stats = dict(method="riccati", status="verified", solves=[  # the common schema (lmihinf._stats)
+                     dict(phase="gamma_search", status="feasible" if f else "infeasible", gamma=g, reason=r)
+                     for g, f, r in evals], gamma_iterations=len(evals), evaluations=evals,
+                 gamma_lower=lo, gamma_upper=gamma_opt, parrott_bound=ctx["N"].parrott,
+                 backoff=backoff, bilinear=ctx["bilinear"]["kind"], times=times,
+                 coordinates=_COORDINATES[k].lower(), design_margins=_design_margins(feas), notes=list(notes))
+    return HinfResult(K=K, gamma=ver.hinf_norm, gamma_opt=gamma_opt, closed_loop=CL, method="riccati",
+                      certificate=dict(X=X, Y=Y), verification=ver, stats=stats, plant=P, gamma_design=g_design)
 
 
 def _coordinates(N, Pc, settings):
