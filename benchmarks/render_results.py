@@ -272,7 +272,8 @@ def _trust(d):
            f"\"wrong gamma\" = optimum above that level by > {_num(cfg.get('gamma_rtol'))} (norm family: "
            f"value off the 30-digit norm by > 1e-8); \"norm above claim\" = 30-digit norm above the claimed gamma "
            f"by > {_num(cfg.get('claim_rtol'))}."
-           + (f" COMPleib plants: {', '.join(cfg['compleib'])}." if cfg.get("compleib") else ""), "",
+           + (f" COMPleib plants: {', '.join(cfg['compleib'])}." if cfg.get("compleib") else "")
+           + "".join(f" {n[0].upper()}{n[1:]}." for n in d.get("notes") or ()), "",
            "| group | tool | " + " | ".join(TRUST_OUTCOMES) + " |",
            "|---|---|" + "---|" * len(TRUST_OUTCOMES)]
     for group, tools in (d.get("summary") or {}).items():
