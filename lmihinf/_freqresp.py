@@ -366,10 +366,10 @@ class Response:
         if self._modal is not None:
             lam, CV, VB, err = self._modal
             # The eigendecomposition is exact for A + E, ||E|| ~ cond(V) eps ||A||, so the
-            # modal sum errs by about cond(V)^2 eps ||A|| / min |p - lambda| relative: next
-            # to a nearly defective slow pair (a squared near-integrator weight under a
-            # fast controller, tests/test_hinfnorm_stress.py) 3.5 % low, below the safety
-            # pass's margin. Such points go through the Schur form.
+            # modal sum errs by about cond(V)^2 eps ||A|| / min |p - lambda| relative (the
+            # argument of screen_bound, with ||(pI - A)^{-1}|| <= cond(V) / min |p - lambda|);
+            # points where that exceeds _SCREEN_RTOL go through the Schur form, whose
+            # error screen_bound estimates point by point.
             dist = np.min(np.abs(P[:, None] - lam[None, :]), axis=1)
             good = err < _SCREEN_RTOL * dist
             W = 1.0 / (P[good, None] - lam[None, :])
