@@ -400,8 +400,13 @@ class Response:
         """First-order error of the Schur screen at the points ``P`` (``X`` its solves):
         ``8 n eps ||Ts|| ||CZ (pI - Ts)^{-1}|| ||X||`` plus the rounding of ``C x``."""
         n = self.n
-        M = P[:, None, None] * np.eye(n)[None] - Ts[None]
-        Y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(CZ.T, (P.size,) + CZ.T.shape))
+        # (pI - Ts)^T Y = CZ^T, batched or by triangular solves as the screen's own X
+        if n <= _SCREEN_BATCH_N:
+            M = P[:, None, None] * np.eye(n)[None] - Ts[None]
+            Y = np.linalg.solve(np.swapaxes(M, 1, 2), np.broadcast_to(CZ.T, (P.size,) + CZ.T.shape))
+        else:
+            Y = np.stack([sla.solve_triangular(p * np.eye(n) - Ts, CZ.T, trans="T", check_finite=False)
+                          for p in P])
         ny = np.linalg.norm(Y, axis=(1, 2))
         nx = np.linalg.norm(X, axis=(1, 2))
         nt = np.linalg.norm(Ts, 1)
