@@ -16,7 +16,8 @@ Synthesis tools: ``lmihinf.hinfsyn(P, method="riccati")``, ``method="lmi"`` and
 ``correct``
     a controller whose closed loop, formed by the textbook LFT of
     ``tests/stress_synthesis.closed_loop``, is stable and has a 30-digit norm
-    (``tests/hp_reference.hp_hinfnorm``) at most the claimed gamma (1e-8 relative), and a
+    (``tests/hp_reference.hp_hinfnorm``, Arb backend: a 100-state COMPleib loop in minutes
+    where the mpmath backend takes hours) at most the claimed gamma (1e-8 relative), and a
     claimed optimum not above the reference level by more than ``--gamma-rtol``;
 ``specific error``
     an exception of the tool's own error hierarchy (``lmihinf.LmihinfError``; for
@@ -104,7 +105,7 @@ def _hp_loop(plant, K, ny, nu):
     from hp_reference import hp_hinfnorm
 
     Acl, Bcl, Ccl, Dcl = ss.closed_loop(plant, tuple(np.asarray(M, float) for M in K), nmeas=ny, ncon=nu)
-    return {"hp": float(hp_hinfnorm(Acl, Bcl, Ccl, Dcl, plant[4], dps=30)[0])}
+    return {"hp": float(hp_hinfnorm(Acl, Bcl, Ccl, Dcl, plant[4], dps=30, backend="arb")[0])}
 
 
 def _reference(plant, start):

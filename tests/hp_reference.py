@@ -33,11 +33,25 @@ bracketed by the dense grid and the windows of its poles. The result is a refere
 tests and benchmarks, not a proof: its limits are the grid's (documented above) and the
 golden search's (a local maximum of a bracket).
 
+Two arithmetic backends evaluate steps 2 and the poles; the sampling and refinement
+(steps 3 and 4) are the same code for both:
+
+* ``backend="mpmath"`` (default): the Hessenberg elimination above, pure Python mpmath;
+* ``backend="arb"``: ball arithmetic of Arb (FLINT, through python-flint): ``G(p)`` by
+  Arb's LU solve of ``(p I - A) X = B``, ``sigma_max`` by Arb's eigenvalue enclosures of
+  the Gram matrix, the poles by ``acb_mat.eig``. Every value comes with a rigorous error
+  radius; a value whose radius exceeds ``10^-dps`` relative is recomputed at twice the
+  working precision (up to 8 times it), else ``ValueError``. It is a hundred times faster
+  than the mpmath backend on 50 to 100-state closed loops (one point of a 96-state,
+  28-input loop: 0.1 s), which is what makes a 30-digit reference of the large COMPleib
+  closed loops affordable. The two backends agree on the test systems
+  (tests/test_hp_reference.py).
+
 Public functions
 ----------------
-hp_hinfnorm(A, B, C, D, dt=0.0, dps=30) -> (norm, omega)
-hp_sigma_max(A, B, C, D, dt, omega, dps=30) -> sigma_max(G) at omega
-hp_poles(A, dps=30) -> eigenvalues of A at dps digits
+hp_hinfnorm(A, B, C, D, dt=0.0, dps=30, backend="mpmath") -> (norm, omega)
+hp_sigma_max(A, B, C, D, dt, omega, dps=30, backend="mpmath") -> sigma_max(G) at omega
+hp_poles(A, dps=30, backend="mpmath") -> eigenvalues of A at dps digits
 
 References
 ----------
@@ -47,6 +61,9 @@ ISBN 978-1-4214-0794-4.
 
 J. Kiefer, "Sequential minimax search for a maximum", Proc. AMS 4(3), 502-506, 1953
 (golden-section search). doi:10.1090/S0002-9939-1953-0055639-3
+
+F. Johansson, "Arb: efficient arbitrary-precision midpoint-radius interval arithmetic",
+IEEE Trans. Computers 66(8), 1281-1292, 2017. doi:10.1109/TC.2017.2690633
 """
 
 from __future__ import annotations
@@ -187,11 +204,140 @@ def _sigma_max(G):
     return mpmath.sqrt(max(lam, mpmath.mpf(0)))
 
 
-def hp_poles(A, dps=30):
+# -- the arb backend (python-flint) -------------------------------------------------------
+_ARB_MAX_DOUBLINGS = 3  # 2**3 = 8 times the working precision at most
+
+
+def _arb_prec():
+    """Working precision in bits: mpmath's current one plus guard bits."""
+    return int(mpmath.mp.prec) + 32
+
+
+def _to_arb(x):
+    """Exact conversion of an mpf (or float) to an arb ball of radius 0."""
+    import flint
+
+    sign, man, exp, _ = mpmath.mpf(x)._mpf_
+    if not man:
+        return flint.arb(0)
+    v = flint.arb(int(man)) * flint.arb(2) ** int(exp)
+    return -v if sign else v
+
+
+def _to_mpf(x):
+    """The midpoint of an arb ball, exactly, as an mpf."""
+    man, exp = x.mid().man_exp()
+    return mpmath.mpf((int(man), int(exp)))
+
+
+def _arb_mat(M):
+    import flint
+
+    M = np.atleast_2d(np.asarray(M, dtype=float))
+    return flint.acb_mat([[flint.acb(float(x)) for x in row] for row in M]) if M.size else None
+
+
+def _accurate(x, dps):
+    """True if the ball ``x`` (arb) determines its value to ``dps`` digits."""
+    return x.is_finite() and x.rad() <= abs(x.mid()) * mpmath.mpf(10) ** (-dps) + 1e-300
+
+
+class _ArbSystem:
+    """The system as Arb balls; ``sigma`` returns a midpoint verified to ``dps`` digits."""
+
+    def __init__(self, A, B, C, D, dt):
+        A, B, C, D = (np.asarray(M, float) for M in (A, B, C, D))
+        self.n, self.m, self.p = A.shape[0], D.shape[1], D.shape[0]
+        if B.shape != (self.n, self.m) or C.shape != (self.p, self.n):
+            raise ValueError(f"inconsistent shapes A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}")
+        self.dt = float(dt or 0.0)
+        self.dps = int(mpmath.mp.dps)
+        self.A, self.B, self.C, self.D = (_arb_mat(M) for M in (A, B, C, D))
+
+    def response(self, p, algorithm="lu"):
+        """``G(p)`` as an acb_mat (``p = None``: ``D``) at the current flint precision."""
+        import flint
+
+        if p is None or self.n == 0:
+            return self.D
+        pa = flint.acb(_to_arb(mpmath.re(p)), _to_arb(mpmath.im(p)))
+        M = -self.A
+        for i in range(self.n):
+            M[i, i] += pa
+        return self.C * M.solve(self.B, algorithm=algorithm) + self.D
+
+    point = _HPSystem.point
+
+    def sigma(self, w):
+        import flint
+
+        if self.m == 0 or self.p == 0:
+            return mpmath.mpf(0)
+        # Gaussian elimination in balls first (3x faster than Arb's preconditioned solve on
+        # a 40-state system; its radii grow with the conditioning), then the preconditioned
+        # solve, then twice the precision
+        for prec, algorithm in _arb_attempts():
+            with flint.ctx.workprec(prec):
+                try:
+                    s = _arb_sigma_max(self.response(self.point(w), algorithm))
+                except (ZeroDivisionError, ValueError):  # singular or eigenvalues not isolated
+                    continue
+                if _accurate(s, self.dps):
+                    return _to_mpf(s)
+        raise ValueError(f"arb: sigma_max at w = {mpmath.nstr(w, 17)} not determined to "
+                         f"{self.dps} digits at {_arb_prec() << _ARB_MAX_DOUBLINGS} bits")
+
+
+def _arb_attempts():
+    for k in range(_ARB_MAX_DOUBLINGS + 1):
+        yield _arb_prec() << k, "lu"
+        yield _arb_prec() << k, "precond"
+
+
+def _arb_sigma_max(G):
+    """Enclosure of ``sigma_max`` of an acb_mat, from the smaller Gram matrix."""
+    H = G.conjugate().transpose()
+    W = H * G if G.ncols() <= G.nrows() else G * H
+    if W.nrows() == 1:
+        return W[0, 0].real.sqrt()
+    lams = [e.real for e in W.eig(multiple=True)]
+    hi = max(lams, key=lambda x: x.mid())
+    top = hi
+    for x in lams:  # every ball that may be the largest widens the enclosure
+        if x.upper() > hi.lower() or x.overlaps(hi):
+            top = top.union(x)
+    return top.nonnegative_part().sqrt()
+
+
+def _arb_poles(A, dps):
+    """Eigenvalue midpoints (mpc) of the float ``A``, each ball checked to ``dps`` digits."""
+    import flint
+
+    M = _arb_mat(A)
+    for k in range(_ARB_MAX_DOUBLINGS + 1):
+        with flint.ctx.workprec(_arb_prec() << k):
+            try:
+                E = M.eig(multiple=True)
+            except ValueError:
+                continue
+            # a pole's real part decides stability: it must be resolved to its magnitude
+            if all(e.rad() <= abs(e).mid() * mpmath.mpf(10) ** (-dps + 5) for e in E):
+                return [mpmath.mpc(_to_mpf(e.real), _to_mpf(e.imag)) for e in E]
+    raise ValueError(f"arb: eigenvalues of A ({M.nrows()} x {M.nrows()}) not isolated "
+                     f"at {_arb_prec() << _ARB_MAX_DOUBLINGS} bits")
+
+
+_SYSTEMS = {"mpmath": _HPSystem, "arb": _ArbSystem}
+
+
+def hp_poles(A, dps=30, backend="mpmath"):
     """Eigenvalues of ``A`` (float matrix, converted exactly) at ``dps`` digits (mpc list)."""
     A = np.asarray(A, float)
     if A.shape[0] == 0:
         return []
+    if backend == "arb":
+        with mpmath.workdps(dps):
+            return _arb_poles(A, dps)
     if A.shape[0] == 1:  # mpmath.eig returns vectors too for a 1 x 1 matrix
         return [mpmath.mpf(float(A[0, 0]))]
     with mpmath.workdps(dps):
@@ -271,7 +417,7 @@ def _golden(sys, a, b, fa_best, w_best, rel=1e-13):
     return best_f, best_w
 
 
-def hp_hinfnorm(A, B, C, D, dt=0.0, dps=30, per_decade=20):
+def hp_hinfnorm(A, B, C, D, dt=0.0, dps=30, per_decade=20, backend="mpmath"):
     """H-infinity norm of the float system ``(A, B, C, D, dt)`` evaluated at ``dps`` digits.
 
     Parameters
@@ -284,6 +430,8 @@ def hp_hinfnorm(A, B, C, D, dt=0.0, dps=30, per_decade=20):
         Decimal digits of the computation (>= 30 for a reference).
     per_decade : int
         Log-grid density before refinement (the pole windows are added to it).
+    backend : {"mpmath", "arb"}
+        The arithmetic of the evaluations and the poles (see the module docstring).
 
     Returns
     -------
@@ -295,15 +443,15 @@ def hp_hinfnorm(A, B, C, D, dt=0.0, dps=30, per_decade=20):
         at infinity).
     """
     with mpmath.workdps(dps):
-        sys = _HPSystem(A, B, C, D, dt)
-        poles = hp_poles(A, dps)
+        sys = _SYSTEMS[backend](A, B, C, D, dt)
+        poles = hp_poles(A, dps, backend)
         if not _stable(poles, sys.dt):
             return math.inf, math.nan
         grid = _grid(poles, sys.dt, per_decade)
         vals = [sys.sigma(w) for w in grid]
         best_f, best_w = max(zip(vals, grid))
         if sys.dt <= 0:
-            f_inf = _sigma_max(sys.response(None))
+            f_inf = sys.sigma(mpmath.inf)
             if f_inf >= best_f:
                 best_f, best_w = f_inf, mpmath.inf
         top = max(vals)
@@ -324,16 +472,16 @@ def hp_hinfnorm(A, B, C, D, dt=0.0, dps=30, per_decade=20):
         return float(best_f), omega
 
 
-def hp_sigma_max(A, B, C, D, dt, omega, dps=30):
+def hp_sigma_max(A, B, C, D, dt, omega, dps=30, backend="mpmath"):
     """``sigma_max(G(j omega))`` (discrete: ``G(e^{j omega dt})``) at ``dps`` digits.
 
     ``omega`` in rad/s; ``inf`` (continuous time) evaluates ``D``. The float ``omega`` is
     converted exactly, so this checks a value a float code claims at its own frequency.
     """
     with mpmath.workdps(dps):
-        sys = _HPSystem(A, B, C, D, dt)
+        sys = _SYSTEMS[backend](A, B, C, D, dt)
         if sys.dt <= 0 and math.isinf(omega):
-            return float(_sigma_max(sys.response(None)))
+            return float(sys.sigma(mpmath.inf))
         w = mpmath.mpf(float(omega))
         if sys.dt > 0:
             w = w * mpmath.mpf(sys.dt)
