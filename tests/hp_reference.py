@@ -39,8 +39,8 @@ Two arithmetic backends evaluate steps 2 and the poles; the sampling and refinem
 * ``backend="mpmath"`` (default): the Hessenberg elimination above, pure Python mpmath;
 * ``backend="arb"``: ball arithmetic of Arb (FLINT, through python-flint): ``G(p)`` by
   Arb's LU solve of ``(p I - A) X = B``, ``sigma_max`` by Arb's eigenvalue enclosures of
-  the Gram matrix, the poles by ``acb_mat.eig``. Every value comes with a rigorous error
-  radius; a value whose radius exceeds ``10^-dps`` relative is recomputed at twice the
+  the Gram matrix, the poles by ``acb_mat.eig`` (see :func:`_arb_poles`). Every value of
+  ``sigma_max`` comes with a rigorous error radius; a value whose radius exceeds ``10^-dps`` relative is recomputed at twice the
   working precision (up to 8 times it), else ``ValueError``. It is a hundred times faster
   than the mpmath backend on 50 to 100-state closed loops (one point of a 96-state,
   28-input loop: 0.1 s), which is what makes a 30-digit reference of the large COMPleib
@@ -310,21 +310,24 @@ def _arb_sigma_max(G):
 
 
 def _arb_poles(A, dps):
-    """Eigenvalue midpoints (mpc) of the float ``A``, each ball checked to ``dps`` digits."""
+    """Eigenvalues (mpc midpoints) of the float ``A`` at the working precision.
+
+    Arb's certified enclosures where it isolates every eigenvalue; where it cannot
+    (multiple or defective eigenvalues: a weight's four poles at exactly -101 in
+    COMPleib NN11's closed loop), Arb's QR iteration at the working precision without
+    error bounds -- the same kind of answer as the mpmath backend's ``mpmath.eig``. The
+    poles only place the pole windows and decide stability by the sign of their real
+    parts; the norm's values are each certified (:meth:`_ArbSystem.sigma`).
+    """
     import flint
 
     M = _arb_mat(A)
-    for k in range(_ARB_MAX_DOUBLINGS + 1):
-        with flint.ctx.workprec(_arb_prec() << k):
-            try:
-                E = M.eig(multiple=True)
-            except ValueError:
-                continue
-            # a pole's real part decides stability: it must be resolved to its magnitude
-            if all(e.rad() <= abs(e).mid() * mpmath.mpf(10) ** (-dps + 5) for e in E):
-                return [mpmath.mpc(_to_mpf(e.real), _to_mpf(e.imag)) for e in E]
-    raise ValueError(f"arb: eigenvalues of A ({M.nrows()} x {M.nrows()}) not isolated "
-                     f"at {_arb_prec() << _ARB_MAX_DOUBLINGS} bits")
+    with flint.ctx.workprec(_arb_prec()):
+        try:
+            E = M.eig()
+        except ValueError:
+            E = M.eig(algorithm="approx")
+        return [mpmath.mpc(_to_mpf(e.real), _to_mpf(e.imag)) for e in E]
 
 
 _SYSTEMS = {"mpmath": _HPSystem, "arb": _ArbSystem}
