@@ -237,9 +237,18 @@ def _arb_mat(M):
     return flint.acb_mat([[flint.acb(float(x)) for x in row] for row in M]) if M.size else None
 
 
-def _accurate(x, dps):
-    """True if the ball ``x`` (arb) determines its value to ``dps`` digits."""
-    return x.is_finite() and x.rad() <= abs(x.mid()) * mpmath.mpf(10) ** (-dps) + 1e-300
+def _accurate(s, fro, dps):
+    """True if the ball ``s`` of ``sigma_max(G)`` is within ``10^-dps`` of ``||G||_F``.
+
+    ``||G||_F / sqrt(min(p, m)) <= sigma_max <= ||G||_F``: this is a relative accuracy of
+    ``sigma_max`` up to that factor, and also holds where ``G`` is zero (``s`` exact).
+    """
+    return s.is_finite() and fro.is_finite() and s.rad() <= fro.upper() * mpmath.mpf(10) ** (-dps)
+
+
+def _frobenius(G):
+    return sum((abs(G[i, j]) ** 2 for i in range(G.nrows()) for j in range(G.ncols())),
+               G[0, 0].real * 0).sqrt()
 
 
 class _ArbSystem:
@@ -279,10 +288,11 @@ class _ArbSystem:
         for prec, algorithm in _arb_attempts():
             with flint.ctx.workprec(prec):
                 try:
-                    s = _arb_sigma_max(self.response(self.point(w), algorithm))
+                    G = self.response(self.point(w), algorithm)
+                    s = _arb_sigma_max(G)
                 except (ZeroDivisionError, ValueError):  # singular or eigenvalues not isolated
                     continue
-                if _accurate(s, self.dps):
+                if _accurate(s, _frobenius(G), self.dps):
                     return _to_mpf(s)
         raise ValueError(f"arb: sigma_max at w = {mpmath.nstr(w, 17)} not determined to "
                          f"{self.dps} digits at {_arb_prec() << _ARB_MAX_DOUBLINGS} bits")
@@ -296,17 +306,38 @@ def _arb_attempts():
 
 def _arb_sigma_max(G):
     """Enclosure of ``sigma_max`` of an acb_mat, from the smaller Gram matrix."""
+    if all(G[i, j] == 0 for i in range(G.nrows()) for j in range(G.ncols())):
+        return G[0, 0].real  # exactly zero
     H = G.conjugate().transpose()
     W = H * G if G.ncols() <= G.nrows() else G * H
     if W.nrows() == 1:
         return W[0, 0].real.sqrt()
-    lams = [e.real for e in W.eig(multiple=True)]
+    return _lambda_max(W).nonnegative_part().sqrt()
+
+
+def _lambda_max(W):
+    """Enclosure of the largest eigenvalue of the Hermitian acb_mat ``W``."""
+    import flint
+
+    try:
+        lams = [e.real for e in W.eig(multiple=True)]
+    except ValueError:
+        # exactly repeated eigenvalues that Arb does not isolate (a D with two equal
+        # singular values): Arb's QR iteration on the midpoint matrix at the working
+        # precision, widened by Weyl's bound |lambda_i(W) - lambda_i(mid W)| <=
+        # ||W - mid W||_F and by the iteration's backward error, taken as n ulps of
+        # ||W||_F (a backward-stable QR's, not a certified bound)
+        Wm = W.mid()
+        top = max((e.real.mid() for e in Wm.eig(algorithm="approx")), key=float)
+        err = (_frobenius(W - Wm).upper()
+               + W.nrows() * flint.arb(2) ** (-flint.ctx.prec) * _frobenius(Wm).upper())
+        return flint.arb(top, err)
     hi = max(lams, key=lambda x: x.mid())
     top = hi
     for x in lams:  # every ball that may be the largest widens the enclosure
         if x.upper() > hi.lower() or x.overlaps(hi):
             top = top.union(x)
-    return top.nonnegative_part().sqrt()
+    return top
 
 
 def _arb_poles(A, dps):

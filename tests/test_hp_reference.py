@@ -74,6 +74,16 @@ def test_mimo_diagonal_two_resonances(backend):
     np.testing.assert_allclose(w, math.sqrt(1 - 2 * z ** 2), rtol=1e-9)
 
 
+def test_repeated_singular_values(backend):
+    # G = I2 / (s + 2) + diag(0.5, 0.5): two equal singular values at every frequency (Arb
+    # does not isolate the Gram matrix's double eigenvalue), peak 1 at 0, 0.5 at infinity
+    A, B, C, D = -2.0 * np.eye(2), np.eye(2), np.eye(2), 0.5 * np.eye(2)
+    g, w = hp_hinfnorm(A, B, C, D, backend=backend)
+    np.testing.assert_allclose(g, 1.0, rtol=1e-14)
+    assert w == 0.0
+    np.testing.assert_allclose(hp_sigma_max(A, B, C, D, 0.0, math.inf, backend=backend), 0.5, rtol=1e-15)
+
+
 @pytest.mark.parametrize("a, theta", [(0.9, 0.0), (-0.95, math.pi), (0.999, 0.0)])
 def test_discrete_first_order(a, theta, backend):
     # 1 / (z - a): peak 1 / (1 - |a|) at z = sign(a)
