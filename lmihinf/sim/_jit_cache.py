@@ -15,8 +15,10 @@ numba reads the variable when it is imported and its cache locator reads
 ``numba.config.CACHE_DIR`` when a cached function is defined, so :func:`configure` sets
 both and must run before :mod:`lmihinf.sim._compiled` is imported; the environment
 variable is inherited by the warm-up process (:mod:`lmihinf.sim._warmup`). Within the
-directory numba keys its files by the source path and modification time, so several
-installs share it without clashing.
+directory numba keys its files by the source path and content, so several installs share
+it without clashing. :func:`configure` also installs the kernels compiled when the wheel
+was built (:mod:`lmihinf.sim._seed`), so that an installed lmihinf does not compile at
+its first simulation.
 
 :func:`compiling` is the scope in which the simulator's kernels are compiled: without
 LLVM's loop vectorizer. Its loops run over a few to a few dozen entries, and the
@@ -33,6 +35,8 @@ import sys
 import threading
 from contextlib import contextmanager
 from pathlib import Path
+
+from . import _seed
 
 __all__ = ["cache_dir", "configure", "compiling"]
 
@@ -63,6 +67,7 @@ def configure():
     numba = sys.modules.get("numba")
     if numba is not None and getattr(numba, "config", None) is not None:
         numba.config.CACHE_DIR = path  # numba imported before us: its config read the old environment
+    _seed.install_seed(path)  # the kernels compiled with the wheel, if it has them
     return path
 
 

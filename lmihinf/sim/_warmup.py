@@ -7,10 +7,11 @@ The main job starts :class:`Warmup` before its designs; the child process compil
 the other core and writes the code to the cache of :mod:`lmihinf.sim._jit_cache`; the
 simulation then loads it in a fraction of a second. The kernels' types do not depend on
 the robot, so the child compiles with a stand-in chain and neither derives nor loads a
-model, and it does not run the package's ``__init__`` modules either (:data:`_CHILD`):
+model, and it does not run the package's ``__init__`` modules either:
 they import scipy and the whole library, a second or more before the compilation could
-start (``python -X importtime``). With a warm cache the child only loads it and exits. A child that fails costs
-nothing but its time: the simulation compiles in the main process then (with a progress
+start (``python -X importtime``; the program is :data:`lmihinf.sim._seed.CHILD`). With a
+warm cache, or the kernels compiled with the wheel (:mod:`lmihinf.sim._seed`), the child
+only loads them and exits. A child that fails costs nothing but its time: the simulation compiles in the main process then (with a progress
 line).
 
 The child runs :func:`main` (``python -m lmihinf.sim._warmup`` does the same by hand).
@@ -25,23 +26,9 @@ import sys
 import time
 from pathlib import Path
 
-from . import _jit_cache
+from . import _jit_cache, _seed
 
 __all__ = ["Warmup"]
-
-# The child's program: ``lmihinf`` and ``lmihinf.sim`` as bare packages (their directories
-# only), so that importing this module and the compiled kernels imports numpy and numba
-# but not the rest of lmihinf; numba's cache is keyed by the kernels' module and source
-# file, which are the same as in the parent.
-_CHILD = """import sys, types
-for name, path in (("lmihinf", {root!r}), ("lmihinf.sim", {sim!r})):
-    mod = types.ModuleType(name)
-    mod.__path__ = [path]
-    sys.modules[name] = mod
-from lmihinf.sim._warmup import main
-sys.exit(main())
-"""
-
 
 class Warmup:
     """A background process compiling the simulator's kernels into numba's disk cache."""
@@ -57,10 +44,8 @@ class Warmup:
         # the child must import this very lmihinf: numba keys its cache by the source
         # file's path, and ``python -m`` would prefer a checkout in the current directory
         # (README command 1 runs in the clone, the console script uses site-packages)
-        sim = Path(__file__).resolve().parent
-        code = _CHILD.format(root=str(sim.parent), sim=str(sim))
         try:
-            self.proc = subprocess.Popen([sys.executable, "-c", code], env=env,
+            self.proc = subprocess.Popen(_seed.child_command(Path(__file__).resolve().parent), env=env,
                                          stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         except OSError as exc:
             self.reason = f"could not start the warm-up process: {exc}"
