@@ -4,9 +4,11 @@ Steps, each timed (one run, side by side):
 
 1. ``git clone`` of the repository at ``--rev`` (default ``HEAD``) into a temporary
    directory -- the user's fresh clone (uncommitted changes are not measured);
-2. ``python -m venv`` and ``pip install ".[plots]"`` from the clone with pip's cache off
-   (``PIP_NO_CACHE_DIR=1``): the install, including the wheel build that compiles the
-   simulator's kernels (``lmihinf/sim/_seed.py``);
+2. ``python -m venv`` and ``pip install ".[plots]"`` from the clone with an empty pip
+   cache (``PIP_CACHE_DIR`` a new directory: a fresh machine; ``--no-pip-cache`` turns
+   the cache off, so that the build environment's numba is downloaded twice): the
+   install, including the wheel build that compiles the simulator's kernels
+   (``lmihinf/sim/_seed.py``);
 3. ``lmihinf manipulator --out DIR`` with an empty ``LMIHINF_CACHE_DIR`` and no
    ``NUMBA_CACHE_DIR`` (``job_cold``), then at once again with the cache it filled
    (``job_warm``). Each job's phases come from its ``report.json`` ``times``;
@@ -73,6 +75,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rev", default="HEAD", help="git revision of this repository to clone")
     ap.add_argument("--python", default=sys.executable, help="interpreter that creates the venv")
+    ap.add_argument("--no-pip-cache", action="store_true", help="PIP_NO_CACHE_DIR=1 instead of an empty cache")
     ap.add_argument("--out", type=Path, default=HERE / "results" / "quickstart.json")
     args = ap.parse_args(argv)
     lines = []
@@ -85,7 +88,8 @@ def main(argv=None):
     with tempfile.TemporaryDirectory(prefix="lmihinf-quickstart-") as tmp:
         tmp = Path(tmp)
         clone = tmp / "lmihinf"
-        env = dict(os.environ, PIP_NO_CACHE_DIR="1")
+        env = dict(os.environ, **({"PIP_NO_CACHE_DIR": "1"} if args.no_pip_cache
+                                  else {"PIP_CACHE_DIR": str(tmp / "pip-cache")}))
         env.pop("PYTHONPATH", None)
         t_clone, _ = _timed(["git", "clone", "-q", str(ROOT), clone], tmp, env, log)
         _timed(["git", "checkout", "-q", args.rev], clone, env, log)
@@ -94,7 +98,8 @@ def main(argv=None):
         t_venv, _ = _timed([args.python, "-m", "venv", ".venv"], clone, env, log)
         venv = clone / ".venv"
         t_pip, pip = _timed([venv / "bin" / "pip", "install", "-v", ".[plots]"], clone, env, log)
-        seed_line = next((ln.strip() for ln in pip.stdout.splitlines() if "lmihinf: simulator kernels" in ln), None)
+        seed_line = next((ln.strip() for ln in (pip.stdout + pip.stderr).splitlines()
+                          if "lmihinf: simulator kernels" in ln), None)
         cache = tmp / "cache"
         cold = _job(venv, clone, "manipulator-out", cache, log)
         warm = _job(venv, clone, "manipulator-out-2", cache, log)
@@ -103,7 +108,8 @@ def main(argv=None):
                "command 1 [s]": t_venv + t_pip + cold["seconds"],
                "integrator (cold job)": cold["integrator"], "kernels built with the wheel": seed_line}
     data = dict(machine=_runner.machine_info(), date=_runner.utc_now(), loadavg_at_start=list(load0),
-                config=dict(rev=rev, python=args.python), summary=summary,
+                config=dict(rev=rev, python=args.python, pip_cache="off" if args.no_pip_cache else "empty"),
+                summary=summary,
                 rows=[dict(step="clone", seconds=t_clone), dict(step="venv", seconds=t_venv),
                       dict(step="pip install", seconds=t_pip, seed=seed_line),
                       dict(step="job_cold", **cold), dict(step="job_warm", **warm)])

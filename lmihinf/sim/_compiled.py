@@ -7,8 +7,10 @@ fastmath=_FAST)``: the first call in a fresh environment compiles (``compile_col
 ``benchmarks/results/manipulator.json``), later processes load the compiled code from
 numba's cache in the user cache directory (:mod:`lmihinf.sim._jit_cache`;
 ``compile_warm``); ``simulate`` reports this as ``stats["compile_time"]``, inside
-``stats["wall_time"]``. The main job compiles in a background process while it designs
-(:mod:`lmihinf.sim._warmup`).
+``stats["wall_time"]``. An installed wheel carries the kernels compiled at its build
+(:mod:`lmihinf.sim._seed`), so an install compiles nothing at run time on the machine that
+built it; from a source tree (or a wheel built elsewhere) the main job compiles in a
+background process while it designs (:mod:`lmihinf.sim._warmup`).
 
 Compile time (issue 17; numba's per-pass timers, ``NUMBA_LLVM_PASS_TIMINGS`` and its
 compile events on cold compiles): it went into numba's handling of the arguments and
