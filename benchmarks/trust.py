@@ -199,11 +199,13 @@ def run_synthesis(plants, args, log, rows, save):
         tasks = [(tool, _call_tool, (tool, data, dt), {}, args.timeout) for tool in args.tools]
         outs = _runner.run_many(tasks, jobs=args.jobs)
         plant = (*data, dt)
-        hps = {}
+        hps, hp_errors = {}, {}
         jt = [(tool, _hp_loop, (plant, o["value"]["K"], ny, nu), {}, args.hp_timeout)
               for tool, o in outs.items() if o["status"] == "ok"]
         for tool, o in _runner.run_many(jt, jobs=args.jobs).items():
             hps[tool] = o["value"]["hp"] if o["status"] == "ok" else None
+            if o["status"] != "ok":  # the row is "unjudged": say why
+                hp_errors[tool] = f"{o.get('error_class', o['status'])}: {o.get('error_message', '')[:200]}"
         verified = [hps[t] for t, o in outs.items() if o["status"] == "ok" and hps.get(t) is not None
                     and math.isfinite(hps[t]) and hps[t] <= o["value"]["claim"] * (1 + CLAIM_RTOL)]
         ref = min(verified) if verified else None
@@ -224,6 +226,8 @@ def run_synthesis(plants, args, log, rows, save):
                            gap=None if ref is None else (v["gamma_opt"] - ref) / ref if ref > 0
                            else v["gamma_opt"] - ref,
                            outcome=_judge(o, hps.get(tool), ref, args.gamma_rtol))
+                if tool in hp_errors:
+                    row["hp_error"] = hp_errors[tool]
             else:
                 row.update(outcome=_error_outcome(tool, o),
                            error=f"{o.get('error_class', o['status'])}: {o.get('error_message', '')[:200]}")

@@ -247,7 +247,9 @@ def _accurate(s, fro, dps):
 
 
 def _frobenius(G):
-    return sum((abs(G[i, j]) ** 2 for i in range(G.nrows()) for j in range(G.ncols())),
+    # x * x, not x ** 2: Arb's power of a ball that contains 0 is NaN
+    return sum((g.real * g.real + g.imag * g.imag for g in (G[i, j] for i in range(G.nrows())
+                                                              for j in range(G.ncols()))),
                G[0, 0].real * 0).sqrt()
 
 
