@@ -85,13 +85,15 @@ def test_repeated_singular_values(backend):
 
 
 def test_entry_cancelling_to_zero(backend):
-    # G = [1 / (s + 1); 1 / (s + 1) - 1 / (s + 1)]: the second entry is computed as a
-    # difference that is zero (in balls: an interval around 0), peak 1 at 0
-    A, B = -np.eye(2), np.ones((2, 1))
+    # G = [1 / (s + 3); 1 / (s + 3) - 1 / (s + 3)]: the second entry is computed as a
+    # difference that is zero (in balls: a real interval around 0 at s = 0), peak 1/3 at 0
+    A, B = -3.0 * np.eye(2), np.ones((2, 1))
     C, D = np.array([[1.0, 0.0], [1.0, -1.0]]), np.zeros((2, 1))
     g, w = hp_hinfnorm(A, B, C, D, backend=backend)
-    np.testing.assert_allclose(g, 1.0, rtol=1e-14)
-    np.testing.assert_allclose(hp_sigma_max(A, B, C, D, 0.0, 3.0, backend=backend), 0.1 ** 0.5, rtol=1e-14)
+    np.testing.assert_allclose(g, 1 / 3, rtol=1e-14)
+    for omega in (0.0, 3.0):
+        np.testing.assert_allclose(hp_sigma_max(A, B, C, D, 0.0, omega, backend=backend),
+                                   1 / (9 + omega ** 2) ** 0.5, rtol=1e-14)
 
 
 @pytest.mark.parametrize("a, theta", [(0.9, 0.0), (-0.95, math.pi), (0.999, 0.0)])
