@@ -254,6 +254,26 @@ def test_renderer_scaling_and_manipulator_sections(tmp_path):
     assert "2026-01-03" in section and "2026-01-04" in section
 
 
+def test_renderer_quickstart_section(tmp_path):
+    import quickstart
+
+    results = tmp_path / "results"
+    times = {"simulation": 9.0, "compile_wait": 0.0}
+    _runner.write_json(results / "quickstart.json", {
+        "machine": "Test CPU", "date": "2026-01-05T00:00:00Z", "loadavg_at_start": [0.5, 0.4, 0.3],
+        "config": {"rev": "abc1234", "pip_cache": "empty"},
+        "summary": {"install (venv + pip) [s]": 40.0, "job cold [s]": 12.0, "job warm [s]": 11.0,
+                    "job cold / warm": 12.0 / 11.0, "command 1 [s]": 52.0, "integrator (cold job)": "compiled",
+                    "kernels built with the wheel": "lmihinf: simulator kernels precompiled in 8.0 s"},
+        "rows": [{"step": "job_cold", "times": times, "warnings": []},
+                 {"step": "job_warm", "times": dict(times, simulation=8.5), "warnings": []}]})
+    section = render_results.render(results)
+    assert "cold / warm 1.09" in section and "integrator compiled" in section
+    assert "| simulation | 9 | 8.5 |" in section and "No warning printed." in section
+    assert quickstart._integrator({"simulation": {"stats": {"method": "compiled"}}}) == "compiled"
+    assert quickstart._integrator({}) is None
+
+
 @pytest.mark.parametrize("name", ["NN5", "NN7"])
 def test_lmi_recovers_from_either_null_space_basis_failing(name):
     """COMPleib NN7: Clarabel returns no iterate with the sparse null-space bases; NN5 did with
