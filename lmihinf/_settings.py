@@ -66,7 +66,8 @@ class Settings:
     riccati_gamma_rtol : float
         Relative width of the final gamma bracket of the Riccati gamma-iteration.
     riccati_gamma_atol : float
-        Absolute width of the gamma bracket, relative to the plant's scale (gamma* may be 0).
+        The gamma-iteration stops when its feasible end is below this times the plant's
+        scale (gamma* is then 0 to the data's resolution).
     riccati_backoff : float
         The Riccati central controller is built at ``(1 + riccati_backoff) * gamma_opt``.
     riccati_max_iter : int

@@ -181,6 +181,35 @@ def test_gamma_iteration_converges_to_rtol():
     assert all(any(c in e[2] for c in conditions) for e in failed)
 
 
+def test_gamma_iteration_relative_when_gamma_is_tiny_against_the_plant_scale():
+    # w and z scaled by c: the same problem with gamma* times c^2, the blocks A, B2, C2
+    # (the plant's scale) unchanged. gamma* is then 1e-10 of the scale, and the bracket
+    # must still close to riccati_gamma_rtol relative (an absolute width of
+    # riccati_gamma_atol * scale, as before, stopped COMPleib LAH 2.1e-5 high)
+    P = ex.sb10fd_example()
+    b = P.blocks
+    c = 1e-5
+    Ps = lmihinf.GeneralizedPlant(**dict(b, B1=c * b["B1"], C1=c * b["C1"], D11=c * c * b["D11"],
+                                         D12=c * b["D12"], D21=c * b["D21"]))
+    ref = synthesize(P).gamma_opt
+    res = synthesize(Ps)
+    assert res.gamma_opt < 1e-9 * Ps.scale()
+    np.testing.assert_allclose(res.gamma_opt / c ** 2, ref, rtol=10 * S.riccati_gamma_rtol)
+    assert res.gamma_opt <= res.gamma  # never above its own verified controller
+
+
+def test_gamma_opt_not_above_own_controller_on_compleib_lah():
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "benchmarks"))
+    import _compleib
+
+    res = synthesize(_compleib.load("LAH"))  # gamma* = 5.4e-5, the plant's scale 8.0e3
+    st = res.stats
+    assert st["gamma_upper"] - st["gamma_lower"] <= S.riccati_gamma_rtol * st["gamma_upper"]
+    assert res.gamma_opt <= res.gamma
+
+
 def test_search_closes_the_bracket_next_to_an_accurate_estimate():
     # A random 4-state plant whose optimum is on rho(X Y) = gamma^2: the regula falsi on
     # the bracket's ends landed within 1e-7 of the zero and then crept (40 evaluations,

@@ -46,7 +46,7 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
         ``gamma_design = (1 + settings.riccati_backoff) * gamma_opt``. A number: the
         central controller at that gamma (``||Tzw||_inf < gamma``) or InfeasibleError.
     settings : Settings
-        ``riccati_gamma_rtol``, ``riccati_gamma_atol`` (bracket widths),
+        ``riccati_gamma_rtol`` (bracket width), ``riccati_gamma_atol`` (zero floor),
         ``riccati_backoff``, ``riccati_max_iter``, ``riccati_psd_rtol``, ``rank_rtol``,
         ``axis_rtol`` and the verification tolerances.
     **options

@@ -4,7 +4,12 @@ Feasibility is monotone in gamma (a controller achieving gamma achieves every la
 gamma), so the infimum gamma_opt is bracketed by ``lo`` (infeasible, or the Parrott
 bound) and ``hi`` (feasible), and the bracket is shrunk until
 
-    hi - lo <= max(riccati_gamma_rtol * hi, riccati_gamma_atol * scale).
+    hi - lo <= riccati_gamma_rtol * hi      or      hi <= riccati_gamma_atol * scale
+
+(the second: gamma* is zero to the data's resolution). The absolute part is a floor on
+``hi``, not on the bracket's width: as a width it had let COMPleib LAH's iteration stop at
+a relative width of 7.5e-5 (gamma* = 5.4e-5 is 7e-9 of that plant's scale), 2.1e-5 above
+the verified norm of its own controller (``benchmarks/results/trust.json``).
 
 The next gamma is a regula falsi step (Illinois variant, Dowell and Jarratt 1971,
 doi:10.1007/BF01934364) on ``f(gamma) = rho(X_inf Y_inf) / gamma^2 - 1`` when both ends of
@@ -109,8 +114,8 @@ def gamma_search(N, settings, *, scale, hi=None, hi_result=None):
     drop = 10.0  # the next division of hi while lo is the untested bound 0
     w_lo = 1.0  # Illinois weight of lo's rcond(U11) in the boundary estimate
     while True:
-        tol = max(settings.riccati_gamma_rtol * hi, atol)
-        if hi - lo <= tol:
+        tol = settings.riccati_gamma_rtol * hi
+        if hi - lo <= tol or hi <= atol:
             break
         stalled = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]
         root = None
