@@ -9,9 +9,9 @@ Steps, each timed (one run, side by side):
    the cache off, so that the build environment's numba is downloaded twice): the
    install, including the wheel build that compiles the simulator's kernels
    (``lmihinf/sim/_seed.py``);
-3. ``lmihinf manipulator --out DIR`` with an empty ``LMIHINF_CACHE_DIR`` and no
-   ``NUMBA_CACHE_DIR`` (``job_cold``), then at once again with the cache it filled
-   (``job_warm``). Each job's phases come from its ``report.json`` ``times``;
+3. ``lmihinf manipulator --out DIR`` with an empty ``LMIHINF_CACHE_DIR``, no
+   ``NUMBA_CACHE_DIR`` and an empty ``MPLCONFIGDIR`` (matplotlib's font cache)
+   (``job_cold``), then at once again with the caches it filled (``job_warm``). Each job's phases come from its ``report.json`` ``times``;
    ``integrator`` is what the report says ran.
 
 ``summary["job cold / warm"]`` is issue 17's ratio (target <= 1.25); ``summary["command 1
@@ -59,7 +59,9 @@ def _timed(cmd, cwd, env, log):
 
 def _job(venv, workdir, out, cache, log):
     env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "PYTHONPATH")}
-    env.update(LMIHINF_CACHE_DIR=str(cache), MPLBACKEND="Agg")
+    # matplotlib's font cache too starts empty (a new user's), and persists to the warm run
+    env.update(LMIHINF_CACHE_DIR=str(cache), MPLCONFIGDIR=str(Path(cache).parent / "matplotlib"),
+               MPLBACKEND="Agg")
     seconds, proc = _timed([venv / "bin" / "lmihinf", "manipulator", "--out", out], workdir, env, log)
     report = json.loads((Path(workdir) / out / "report.json").read_text())
     warnings = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "Warning" in ln]
