@@ -22,7 +22,11 @@ resident memory of that phase alone (plus the interpreter and imports, measured 
   code: both live under ``LMIHINF_CACHE_DIR``, see ``lmihinf.sim._jit_cache``) and,
   immediately after, with the caches it filled; each with its phases from the report's
   ``times`` (``compile_wait`` is how long the background simulation waited for the
-  background compilation; ``simulation`` overlaps the paper-weights design). ``summary["job cold / warm"]`` is the ratio of issue 17's target (<= 1.25).
+  background compilation; ``simulation`` overlaps the paper-weights design). This is the
+  job from a source tree (an editable install): no wheel, so no precompiled kernels
+  (``lmihinf/sim/_seed.py``), and the cold job waits for the compile.
+  ``benchmarks/quickstart.py`` measures the installed case, README command 1, against
+  issue 17's target (cold / warm <= 1.25).
 
 Writes ``results/manipulator.json``.
 
