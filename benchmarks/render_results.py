@@ -245,7 +245,9 @@ def _manipulator(d):
     if "job_cold" in by and "job_warm" in by:
         cold, warm = by["job_cold"]["details"], by["job_warm"]["details"]
         keys = [k for k in cold if k.startswith("t_")]
-        out += ["", "The job's own phases (from its report), empty caches against the immediately repeated run "
+        out += ["", "The job's own phases (from its report; a source tree, so the cold job compiles the "
+                "kernels: the installed case is README command 1 above), empty caches against the "
+                "immediately repeated run "
                 f"(cold / warm = {_num(d.get('summary', {}).get('job cold / warm'), 3)}; load average at the start "
                 f"{_loadavg(d.get('loadavg_at_start'))}, at the end {_loadavg(d.get('machine', {}).get('loadavg_1_5_15min'))}):",
                 "", "| job phase | cold [s] | warm [s] |", "|---|---|---|"]
