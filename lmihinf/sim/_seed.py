@@ -28,6 +28,7 @@ path, before lmihinf's dependencies are importable.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -70,7 +71,10 @@ def numba_subpath(py_file):
     return "_".join([os.path.split(sub)[-1], hashlib.sha1(sub.encode()).hexdigest()])
 
 
+@functools.lru_cache(maxsize=None)
 def _digest(seed):
+    """Hash of the seed's files (read once per process: :func:`install_seed` runs at every
+    :func:`lmihinf.sim._jit_cache.configure`)."""
     h = hashlib.sha256()
     for f in sorted(seed.glob("*.nb[ic]")):
         h.update(f.name.encode())

@@ -11,8 +11,8 @@ model, and it does not run the package's ``__init__`` modules either:
 they import scipy and the whole library, a second or more before the compilation could
 start (``python -X importtime``; the program is :data:`lmihinf.sim._seed.CHILD`). With a
 warm cache, or the kernels compiled with the wheel (:mod:`lmihinf.sim._seed`), the child
-only loads them and exits. A child that fails costs nothing but its time: the simulation compiles in the main process then (with a progress
-line).
+only loads them and exits. A child that fails costs nothing but its time: the simulation
+compiles in the main process then (with a progress line).
 
 The child runs :func:`main` (``python -m lmihinf.sim._warmup`` does the same by hand).
 """
