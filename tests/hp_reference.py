@@ -330,7 +330,7 @@ def _lambda_max(W):
         # ||W - mid W||_F and by the iteration's backward error, taken as n ulps of
         # ||W||_F (a backward-stable QR's, not a certified bound)
         Wm = W.mid()
-        top = max((e.real.mid() for e in Wm.eig(algorithm="approx")), key=float)
+        top = max((e.real.mid() for e in Wm.eig(algorithm="approx")), key=_to_mpf)  # exact order
         err = (_frobenius(W - Wm).upper()
                + W.nrows() * flint.arb(2) ** (-flint.ctx.prec) * _frobenius(Wm).upper())
         return flint.arb(top, err)

@@ -66,9 +66,7 @@ def test_built_seed_loads_without_compiling(tmp_path):
     assert "precompiled" in msg, msg
     assert sorted(p.suffix for p in (pkg / "sim" / "_numba_seed").iterdir()) == [".nbc", ".nbc", ".nbi", ".nbi"]
     probe = (
-        "import json, sys, types\n"
-        f"for name, path in (('lmihinf', {str(pkg)!r}), ('lmihinf.sim', {str(pkg / 'sim')!r})):\n"
-        "    m = types.ModuleType(name); m.__path__ = [path]; sys.modules[name] = m\n"
+        _seed.bare_packages(pkg / "sim") + "import json\n"
         "from lmihinf.sim import _compiled_setup as cs\n"
         "cs.compile_kernels()\n"
         "k = cs.load()\n"

@@ -37,27 +37,35 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["SEED_DIR", "CHILD", "child_command", "numba_subpath", "build_seed", "install_seed"]
+__all__ = ["SEED_DIR", "CHILD", "bare_packages", "child_command", "numba_subpath", "build_seed", "install_seed"]
 
 SEED_DIR = Path(__file__).resolve().with_name("_numba_seed")
 
 # The warm-up program: ``lmihinf`` and ``lmihinf.sim`` as bare packages (their directories
 # only), so that importing the compiled kernels imports numpy and numba but not the rest
 # of lmihinf (its ``__init__`` modules import scipy and the whole library).
-CHILD = """import sys, types
+_BARE = """import sys, types
 for name, path in (("lmihinf", {root!r}), ("lmihinf.sim", {sim!r})):
     mod = types.ModuleType(name)
     mod.__path__ = [path]
     sys.modules[name] = mod
-from lmihinf.sim._warmup import main
+"""
+_MAIN = """from lmihinf.sim._warmup import main
 sys.exit(main())
 """
+CHILD = _BARE + _MAIN
+
+
+def bare_packages(sim_dir):
+    """The program lines that make ``lmihinf`` and ``lmihinf.sim`` bare packages of the
+    package directory ``sim_dir`` (the start of :data:`CHILD`)."""
+    sim = Path(sim_dir).resolve()
+    return _BARE.format(root=str(sim.parent), sim=str(sim))
 
 
 def child_command(sim_dir):
     """``[python, -c, program]`` compiling the kernels of the package directory ``sim_dir``."""
-    sim = Path(sim_dir).resolve()
-    return [sys.executable, "-c", CHILD.format(root=str(sim.parent), sim=str(sim))]
+    return [sys.executable, "-c", bare_packages(sim_dir) + _MAIN]
 
 
 def numba_subpath(py_file):
