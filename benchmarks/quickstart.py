@@ -11,11 +11,19 @@ Steps, each timed (one run, side by side):
    (``lmihinf/sim/_seed.py``);
 3. ``lmihinf manipulator --out DIR`` with an empty ``LMIHINF_CACHE_DIR``, no
    ``NUMBA_CACHE_DIR`` and an empty ``MPLCONFIGDIR`` (matplotlib's font cache)
-   (``job_cold``), then at once again with the caches it filled (``job_warm``). Each job's phases come from its ``report.json`` ``times``;
-   ``integrator`` is what the report says ran.
+   (``job_cold``), then at once again with the caches it filled (``job_warm``). Each
+   job's phases come from its ``report.json`` ``times``; ``integrator`` is what the
+   report says ran.
+4. ``--pairs`` - 1 more such (cold, warm) pairs in the same venv, each cold job with new
+   empty caches (what a first run depends on: the venv itself is not changed by a run).
+   On this shared machine the same job's simulation phase took 11.5 s and 14.9 s in two
+   runs minutes apart (``results/quickstart.json`` of 25af316 against its warm run), so
+   one pair's ratio measures the machine as much as the job: the ratio reported is the
+   median over the pairs, each pair measured back to back, beside the first pair's.
 
-``summary["job cold / warm"]`` is issue 17's ratio (target <= 1.25); ``summary["command 1
-[s]"]`` is the user's whole wait (install + cold job). ``benchmarks/manipulator.py``
+``summary["job cold / warm"]`` is issue 17's ratio (target <= 1.25), the median over the
+pairs; ``summary["command 1 [s]"]`` is the user's whole wait (install + the first cold
+job). ``benchmarks/manipulator.py``
 measures the same job from a source tree (no wheel, so no precompiled kernels: its
 cold job compiles).
 
@@ -24,7 +32,7 @@ Writes ``results/quickstart.json``.
 Usage::
 
     python benchmarks/quickstart.py
-    python benchmarks/quickstart.py --rev HEAD~1 --out /tmp/quickstart.json
+    python benchmarks/quickstart.py --rev HEAD~1 --pairs 1 --out /tmp/quickstart.json
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -78,6 +87,7 @@ def main(argv=None):
     ap.add_argument("--rev", default="HEAD", help="git revision of this repository to clone")
     ap.add_argument("--python", default=sys.executable, help="interpreter that creates the venv")
     ap.add_argument("--no-pip-cache", action="store_true", help="PIP_NO_CACHE_DIR=1 instead of an empty cache")
+    ap.add_argument("--pairs", type=int, default=3, help="(cold, warm) job pairs (default 3)")
     ap.add_argument("--out", type=Path, default=HERE / "results" / "quickstart.json")
     args = ap.parse_args(argv)
     lines = []
@@ -102,19 +112,28 @@ def main(argv=None):
         t_pip, pip = _timed([venv / "bin" / "pip", "install", "-v", ".[plots]"], clone, env, log)
         seed_line = next((ln.strip() for ln in (pip.stdout + pip.stderr).splitlines()
                           if "lmihinf: simulator kernels" in ln), None)
-        cache = tmp / "cache"
-        cold = _job(venv, clone, "manipulator-out", cache, log)
-        warm = _job(venv, clone, "manipulator-out-2", cache, log)
+        pairs = []
+        for k in range(max(1, args.pairs)):
+            cache = tmp / f"cache-{k}"   # new, empty: a first run's caches
+            cold = _job(venv, clone, f"out-{k}-cold", cache, log)
+            warm = _job(venv, clone, f"out-{k}-warm", cache, log)
+            pairs.append(dict(cold=cold, warm=warm, ratio=cold["seconds"] / warm["seconds"]))
+    cold, warm = pairs[0]["cold"], pairs[0]["warm"]
+    ratios = [p["ratio"] for p in pairs]
     summary = {"install (venv + pip) [s]": t_venv + t_pip, "job cold [s]": cold["seconds"],
-               "job warm [s]": warm["seconds"], "job cold / warm": cold["seconds"] / warm["seconds"],
-               "command 1 [s]": t_venv + t_pip + cold["seconds"],
+               "job warm [s]": warm["seconds"], "job cold / warm": statistics.median(ratios),
+               "job cold / warm, first pair": ratios[0], "job cold / warm, each pair": ratios,
+               "job warm, median [s]": statistics.median(p["warm"]["seconds"] for p in pairs),
+               "pairs": len(pairs), "command 1 [s]": t_venv + t_pip + cold["seconds"],
                "integrator (cold job)": cold["integrator"], "kernels built with the wheel": seed_line}
     data = dict(machine=_runner.machine_info(), date=_runner.utc_now(), loadavg_at_start=list(load0),
                 config=dict(rev=rev, python=args.python, pip_cache="off" if args.no_pip_cache else "empty"),
                 summary=summary,
                 rows=[dict(step="clone", seconds=t_clone), dict(step="venv", seconds=t_venv),
                       dict(step="pip install", seconds=t_pip, seed=seed_line),
-                      dict(step="job_cold", **cold), dict(step="job_warm", **warm)])
+                      dict(step="job_cold", **cold), dict(step="job_warm", **warm)]
+                + [dict(step=f"job_{kind}_{k + 1}", **p[kind]) for k, p in enumerate(pairs[1:], 1)
+                   for kind in ("cold", "warm")])
     _runner.write_json(args.out, _runner.jsonable(data))
     log(json.dumps(summary, indent=1))
     log(f"wrote {args.out}")

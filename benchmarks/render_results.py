@@ -264,9 +264,17 @@ def _quickstart(d):
            f"pip cache {cfg.get('pip_cache', '?')}, empty lmihinf cache; load average at the start "
            f"{_loadavg(d.get('loadavg_at_start'))}): install {_num(_fnum(s.get('install (venv + pip) [s]')), 3)} s "
            f"({s.get('kernels built with the wheel') or 'no kernels built with the wheel'}), the job "
-           f"{_num(_fnum(s.get('job cold [s]')), 3)} s, repeated at once {_num(_fnum(s.get('job warm [s]')), 3)} s "
-           f"(cold / warm {_num(_fnum(s.get('job cold / warm')), 3)}; issue 17's target 1.25); the whole command "
-           f"{_num(_fnum(s.get('command 1 [s]')), 3)} s; integrator {s.get('integrator (cold job)')}.", ""]
+           f"{_num(_fnum(s.get('job cold [s]')), 3)} s, repeated at once {_num(_fnum(s.get('job warm [s]')), 3)} s; "
+           f"the whole command {_num(_fnum(s.get('command 1 [s]')), 3)} s; integrator "
+           f"{s.get('integrator (cold job)')}.", ""]
+    each = s.get("job cold / warm, each pair")
+    if each:
+        out += [f"Cold / warm over {s.get('pairs')} pairs of jobs, each cold job with new empty caches and its warm "
+                f"job right after it: median {_num(_fnum(s.get('job cold / warm')), 3)} (issue 17's target 1.25; "
+                f"each pair: {', '.join(_num(_fnum(r), 3) for r in each)}), warm job median "
+                f"{_num(_fnum(s.get('job warm, median [s]')), 3)} s.", ""]
+    else:
+        out += [f"Cold / warm {_num(_fnum(s.get('job cold / warm')), 3)} (issue 17's target 1.25).", ""]
     cold, warm = rows.get("job_cold", {}), rows.get("job_warm", {})
     keys = list(cold.get("times", {}))
     if keys:

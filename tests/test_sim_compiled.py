@@ -256,3 +256,25 @@ def test_rate_atol_is_the_rates_absolute_tolerance_in_both_integrators(numba, ro
     assert lsoda.stats["nfev"] != simulate(robot2, K, method="LSODA", **kw).stats["nfev"]
     with pytest.raises(SimulationError, match="rate_atol"):
         simulate(robot2, K, method="compiled", rate_atol=0.0, **kw)
+
+
+def test_rate_atol_per_generalized_coordinate(numba, robot2):
+    # one rate tolerance per coordinate (joints, then modes): all equal is the scalar's run
+    # bit for bit in both integrators; a looser one on the joint rates alone changes it
+    K = pd_controller()
+    kw = dict(t_final=0.3, noise=band_limited_noise(1.0, seed=4), friction=True, rtol=1e-5, atol=3e-7)
+    nd = robot2.n_joints + robot2.n_modes
+    runs = {}
+    for method in ("compiled", "LSODA"):
+        scalar = runs[method] = simulate(robot2, K, method=method, rate_atol=9e-6, **kw)
+        vector = simulate(robot2, K, method=method, rate_atol=np.full(nd, 9e-6), **kw)
+        np.testing.assert_array_equal(vector.theta, scalar.theta)
+        np.testing.assert_array_equal(vector.q, scalar.q)
+        assert vector.stats["nfev"] == scalar.stats["nfev"] and vector.stats["rate_atol"] == [9e-6] * nd
+    joints = np.r_[np.full(robot2.n_joints, 9e-4), np.full(robot2.n_modes, 9e-6)]
+    loose = simulate(robot2, K, method="compiled", rate_atol=joints, **kw)
+    assert loose.stats["steps"] < runs["compiled"].stats["steps"]
+    for bad, what in ((np.full(nd + 1, 1e-6), "shape"), (np.r_[np.full(nd - 1, 1e-6), -1.0], "> 0"),
+                      ("x", "number")):
+        with pytest.raises(SimulationError, match=f"rate_atol: .*{what}"):
+            simulate(robot2, K, method="compiled", rate_atol=bad, **kw)

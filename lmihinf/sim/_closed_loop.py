@@ -230,9 +230,10 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         ``stats["method"]`` is the method that ran.
     rtol, atol : float
         Integrator tolerances (``atol`` absolute in rad and controller units).
-    rate_atol : float, optional
-        Absolute tolerance of the rates (rad/s, the modal rates); default ``atol``. The
-        error scale of every component is its absolute tolerance plus ``rtol`` times its
+    rate_atol : float or array_like, shape (ndof,), optional
+        Absolute tolerance of the rates (rad/s, the modal rates), one for all or one per
+        generalized coordinate (the joints, then the modes); default ``atol``. The error
+        scale of every component is its absolute tolerance plus ``rtol`` times its
         magnitude (as ``solve_ivp``).
     max_state : float
         The run stops, with ``diverged=True``, when ``max |x|`` (rad, rad/s) exceeds this
@@ -271,15 +272,13 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         max_step = np.inf
     if not max_step > 0:
         raise SimulationError(f"max_step: expected a number > 0, found {max_step!r}")
-    rate_atol = atol if rate_atol is None else rate_atol
-    if not (isinstance(rate_atol, (int, float, np.floating)) and rate_atol > 0 and np.isfinite(rate_atol)):
-        raise SimulationError(f"rate_atol: expected a number > 0, found {rate_atol!r}")
+    rate_atol = _rate_atol(atol if rate_atol is None else rate_atol, scenario.x0.size // 2)
     traj = integrator.run(scenario, rtol=rtol, atol=atol, rate_atol=rate_atol, max_step=max_step, progress=progress)
     n_done = traj.X.shape[0]
     stats = dict(traj.stats)
     if fallback is not None:
         stats["fallback_reason"] = fallback
-    stats.update(rtol=rtol, atol=atol, rate_atol=rate_atol, wall_time=time.perf_counter() - t_wall,
+    stats.update(rtol=rtol, atol=atol, rate_atol=rate_atol if isinstance(rate_atol, float) else rate_atol.tolist(), wall_time=time.perf_counter() - t_wall,
                  simulated_time=float(scenario.t_grid[n_done - 1]) if n_done else 0.0, n_modes=int(robot.n_modes),
                  controller=scenario.controller_label)
     return _result(scenario, traj, stats)
@@ -314,3 +313,20 @@ def _result(sc, traj, stats):
     return SimulationResult(t=t, theta=X[:, :nj], q=X[:, nj:ndof], dtheta=X[:, ndof:ndof + nj],
                             dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=traj.tau, diverged=traj.diverged,
                             stats=stats)
+
+
+def _rate_atol(rate_atol, ndof):
+    """``rate_atol`` validated: a float, or a float array of shape (ndof,)."""
+    if isinstance(rate_atol, (int, float, np.floating)) and not isinstance(rate_atol, bool):
+        values, out = np.array([rate_atol], float), float(rate_atol)
+    else:
+        try:
+            values = out = np.array(rate_atol, dtype=float)
+        except (TypeError, ValueError):
+            raise SimulationError(f"rate_atol: expected a number or {ndof} numbers > 0, found {rate_atol!r}") from None
+        if values.shape != (ndof,):
+            raise SimulationError(f"rate_atol: expected a number or shape ({ndof},) (one per generalized coordinate), "
+                                  f"found shape {values.shape}")
+    if not (np.all(values > 0) and np.all(np.isfinite(values))):
+        raise SimulationError(f"rate_atol: expected numbers > 0, found {rate_atol!r}")
+    return out

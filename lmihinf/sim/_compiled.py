@@ -102,8 +102,8 @@ instead of 20) is LU-factored, at every step.
 
 The error norm is that of ``scipy.integrate.solve_ivp``, so rtol and atol mean the same
 as for "LSODA": the RMS over all components of ``err / (atol_i + rtol max(|z0|, |z1|))``,
-with ``atol_i`` the rates' own absolute tolerance ``rate_atol`` on ``z[ndof:2 ndof]``
-and ``atol`` on the others (``simulate(rate_atol=)``; why the job sets it:
+with ``atol_i`` the absolute tolerance of component ``i`` (``simulate``'s ``atol`` on the
+positions and controller states, its ``rate_atol`` on the rates ``z[ndof:2 ndof]``; why the job sets them:
 :data:`lmihinf.job.SIM_TOLERANCES`).
 Step sizes: ``h_new = h min(5, max(0.2, 0.9 err^(-1/3)))``, capped by Gustafsson's
 predictive controller (as in Hairer's RODAS) after consecutive accepted steps and not
@@ -658,7 +658,7 @@ def _reduced_solve(R, piv, J, hg, nd, b, y):
 # -- the integration ------------------------------------------------------------------
 @njit(cache=True, fastmath=_FAST, nogil=True)
 def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_end, t_grid, fp, ip, coef, friction,
-              continuous, rtol, atol, rate_atol, max_state, max_step, h0, jac_age, X_out, tau_out, counts):
+              continuous, rtol, atol_z, max_state, max_step, h0, jac_age, X_out, tau_out, counts):
     """Integrate the closed loop over all segments ``[bounds[s], bounds[s + 1]]``.
 
     Parameters
@@ -684,9 +684,10 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
         The chain, the reference and the controller, packed (see :data:`HEADER_SLOTS`).
     coef : tuple
         :data:`ROS34PW2`.
-    rtol, atol, rate_atol : float
-        Relative tolerance, absolute tolerance of the positions and controller states, and
-        of the rates (``z[ndof:2 ndof]``).
+    rtol : float
+        Relative tolerance.
+    atol_z : (n,) float array
+        Absolute tolerance of each component of ``z``.
     X_out, tau_out : (N, 2 ndof), (N, n_joints) float arrays
         Filled with the robot state and torque at the output times.
     counts : (6,) int64 array
@@ -812,7 +813,7 @@ def integrate(z0, xk0, tau_held0, bounds, seg_noise, seg_ctrl_sample, seg_out_en
                         v += m_c[j] * U[j, i]
                         d += (m_c[j] - mh_c[j]) * U[j, i]
                     z1[i] = v
-                    sc = (rate_atol if nd <= i < nr else atol) + rtol * max(abs(z[i]), abs(v))
+                    sc = atol_z[i] + rtol * max(abs(z[i]), abs(v))
                     err += (d / sc) ** 2
                 err = math.sqrt(err / n)
             if not (good and err <= 1.0):

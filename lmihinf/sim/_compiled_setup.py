@@ -144,7 +144,7 @@ _CHUNKS = 100
 
 
 def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_ctrl_sample, seg_out_end,
-        t_grid, friction, rtol, atol, rate_atol, max_state, max_step, h0, jac_age, on_chunk=None,
+        t_grid, friction, rtol, atol_z, max_state, max_step, h0, jac_age, on_chunk=None,
         chunks=_CHUNKS):
     """Integrate all segments by compiled calls, ``chunks`` of them at most.
 
@@ -170,8 +170,8 @@ def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_c
     ndof, nj = chain["ndof"], chain["n_joints"]
     f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     fp, ip = pack(chain, _sinusoids(reference).arrays(), tuple(f(M) for M in ctrl), comp.HEADER_SLOTS)
-    args = dict(friction=bool(friction), fp=fp, ip=ip, continuous=bool(continuous), coef=comp.ROS34PW2, rtol=float(rtol), atol=float(atol),
-                rate_atol=float(rate_atol), max_state=float(max_state),
+    args = dict(friction=bool(friction), fp=fp, ip=ip, continuous=bool(continuous), coef=comp.ROS34PW2, rtol=float(rtol),
+                atol_z=np.ascontiguousarray(atol_z, dtype=float), max_state=float(max_state),
                 max_step=float(max_step), h0=float(h0), jac_age=int(jac_age))
     z0 = f(z0)
     X_out = np.zeros((t_grid.size, 2 * ndof))
@@ -241,6 +241,6 @@ def compile_kernels():
     X, tau, info = run(_StandIn(), SinusoidalReference((0.0,)), z0=np.zeros(3), xk0=np.zeros(1),
                        ctrl=(one, one, one, one), continuous=True, bounds=np.array([0.0]), seg_noise=np.zeros((0, 1)),
                        seg_ctrl_sample=np.zeros(0, bool), seg_out_end=np.zeros(0, np.int64), t_grid=np.array([0.0]),
-                       friction=True, rtol=1e-5, atol=1e-7, rate_atol=1e-7,
+                       friction=True, rtol=1e-5, atol_z=np.full(3, 1e-7),
                        max_state=1e3, max_step=np.inf, h0=1e-3, jac_age=30)
     return info["compile_time"]

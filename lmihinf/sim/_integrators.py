@@ -49,9 +49,22 @@ class Integrator(Protocol):
     def run(self, scenario, *, rtol, atol, rate_atol, max_step, progress):
         """Integrate ``scenario``; a :class:`Trajectory` (SimulationError on failure).
 
-        ``atol`` applies to the positions and the controller states, ``rate_atol`` to the
-        rates; the error scale of a component is ``atol_i + rtol |z_i|`` (as ``solve_ivp``).
+        ``atol`` applies to the positions and the controller states, ``rate_atol`` (a
+        number, or one per generalized coordinate) to the rates; the error scale of a
+        component is ``atol_i + rtol |z_i|`` (as ``solve_ivp``).
         """
+
+
+def absolute_tolerances(sc, atol, rate_atol):
+    """The absolute tolerance of each component of the integrated state ``sc.z0``.
+
+    ``atol`` on the positions and the controller states; ``rate_atol`` (a number, or an
+    array with one entry per generalized coordinate: joints, then modes) on the rates.
+    """
+    nr = sc.x0.size
+    atol_z = np.full(sc.z0.size, float(atol))
+    atol_z[nr // 2:nr] = rate_atol
+    return atol_z
 
 
 class CompiledIntegrator:
@@ -71,9 +84,8 @@ class CompiledIntegrator:
             X_out, tau_out, info = _compiled_setup.run(
                 sc.robot, sc.reference, z0=sc.z0, xk0=np.zeros(nk), ctrl=(sc.Ak, sc.Bk, sc.Ck, sc.Dk),
                 continuous=sc.continuous, bounds=sc.bounds, seg_noise=sc.seg_noise, seg_ctrl_sample=sc.seg_sample,
-                seg_out_end=sc.seg_out_end, t_grid=sc.t_grid, friction=sc.friction, rtol=rtol, atol=atol,
-                rate_atol=rate_atol,
-                max_state=sc.max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, sc.t_final),
+                seg_out_end=sc.seg_out_end, t_grid=sc.t_grid, friction=sc.friction, rtol=rtol,
+                atol_z=absolute_tolerances(sc, atol, rate_atol), max_state=sc.max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, sc.t_final),
                 jac_age=_JAC_AGE, on_chunk=on_chunk)
         finally:
             ticker.stop()
@@ -154,9 +166,8 @@ class SolveIvpIntegrator:
         i_out = 0
         # per-component only when it differs (a scalar keeps the recorded outputs bit for bit)
         atol_z = atol
-        if rate_atol != atol:
-            atol_z = np.full(sc.z0.size, float(atol))
-            atol_z[nr // 2:nr] = rate_atol
+        if np.any(np.asarray(rate_atol) != atol):
+            atol_z = absolute_tolerances(sc, atol, rate_atol)
         for k, (a, b) in enumerate(zip(sc.bounds[:-1], sc.bounds[1:])):
             n_now = sc.seg_noise[k]
             if continuous:
