@@ -278,7 +278,8 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
     stats = dict(traj.stats)
     if fallback is not None:
         stats["fallback_reason"] = fallback
-    stats.update(rtol=rtol, atol=atol, rate_atol=rate_atol if isinstance(rate_atol, float) else rate_atol.tolist(), wall_time=time.perf_counter() - t_wall,
+    stats.update(rtol=rtol, atol=atol, rate_atol=rate_atol if isinstance(rate_atol, float) else rate_atol.tolist(),
+                 wall_time=time.perf_counter() - t_wall,
                  simulated_time=float(scenario.t_grid[n_done - 1]) if n_done else 0.0, n_modes=int(robot.n_modes),
                  controller=scenario.controller_label)
     return _result(scenario, traj, stats)

@@ -170,9 +170,9 @@ def run(robot, reference, *, z0, xk0, ctrl, continuous, bounds, seg_noise, seg_c
     ndof, nj = chain["ndof"], chain["n_joints"]
     f = lambda a: np.ascontiguousarray(a, dtype=float)  # noqa: E731
     fp, ip = pack(chain, _sinusoids(reference).arrays(), tuple(f(M) for M in ctrl), comp.HEADER_SLOTS)
-    args = dict(friction=bool(friction), fp=fp, ip=ip, continuous=bool(continuous), coef=comp.ROS34PW2, rtol=float(rtol),
-                atol_z=np.ascontiguousarray(atol_z, dtype=float), max_state=float(max_state),
-                max_step=float(max_step), h0=float(h0), jac_age=int(jac_age))
+    args = dict(friction=bool(friction), fp=fp, ip=ip, continuous=bool(continuous), coef=comp.ROS34PW2,
+                rtol=float(rtol), atol_z=f(atol_z), max_state=float(max_state), max_step=float(max_step),
+                h0=float(h0), jac_age=int(jac_age))
     z0 = f(z0)
     X_out = np.zeros((t_grid.size, 2 * ndof))
     tau_out = np.zeros((t_grid.size, nj))

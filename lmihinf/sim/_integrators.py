@@ -85,8 +85,8 @@ class CompiledIntegrator:
                 sc.robot, sc.reference, z0=sc.z0, xk0=np.zeros(nk), ctrl=(sc.Ak, sc.Bk, sc.Ck, sc.Dk),
                 continuous=sc.continuous, bounds=sc.bounds, seg_noise=sc.seg_noise, seg_ctrl_sample=sc.seg_sample,
                 seg_out_end=sc.seg_out_end, t_grid=sc.t_grid, friction=sc.friction, rtol=rtol,
-                atol_z=absolute_tolerances(sc, atol, rate_atol), max_state=sc.max_state, max_step=max_step, h0=min(_FIRST_STEP, max_step, sc.t_final),
-                jac_age=_JAC_AGE, on_chunk=on_chunk)
+                atol_z=absolute_tolerances(sc, atol, rate_atol), max_state=sc.max_state, max_step=max_step,
+                h0=min(_FIRST_STEP, max_step, sc.t_final), jac_age=_JAC_AGE, on_chunk=on_chunk)
         finally:
             ticker.stop()
         if info["status"] == "step_underflow":
