@@ -50,8 +50,9 @@ __all__ = ["run_manipulator", "sampling_study", "simulate_job", "SIM_RTOL", "SIM
 #: ``benchmarks/results/sim_tolerances.json``). The candidates there that save more than
 #: a few per cent of the right-hand sides -- a larger rate tolerance (with or without a
 #: tighter rtol), or a larger one on the joint rates alone (per coordinate,
-#: ``simulate(rate_atol=array)``) -- are less accurate in the second half of the run, where the report's RMS figures are taken (``max_abs_theta_error_second_half``
-#: against the job's row), so they were not taken.
+#: ``simulate(rate_atol=array)``) -- are less accurate in the second half of the run,
+#: where the report's RMS figures are taken (``max_abs_theta_error_second_half`` against
+#: the job's row), so they were not taken.
 SIM_RTOL, SIM_ATOL = 1e-5, 3e-7
 SIM_RATE_ATOL = 30 * SIM_ATOL
 #: ``simulate`` keywords of the job's tolerances.
