@@ -268,8 +268,16 @@ def test_renderer_quickstart_section(tmp_path):
         "rows": [{"step": "job_cold", "times": times, "warnings": []},
                  {"step": "job_warm", "times": dict(times, simulation=8.5), "warnings": []}]})
     section = render_results.render(results)
-    assert "cold / warm 1.09" in section and "integrator compiled" in section
+    assert "Cold / warm 1.09" in section and "integrator compiled" in section
     assert "| simulation | 9 | 8.5 |" in section and "No warning printed." in section
+    # several (cold, warm) pairs: the median ratio, each pair's, the warm jobs' median
+    data = json.loads((results / "quickstart.json").read_text())
+    data["summary"].update({"job cold / warm": 1.02, "job cold / warm, each pair": [1.09, 1.02, 0.95],
+                            "job warm, median [s]": 11.5, "pairs": 3})
+    _runner.write_json(results / "quickstart.json", data)
+    section = render_results.render(results)
+    assert "over 3 pairs of jobs" in section and "median 1.02" in section
+    assert "each pair: 1.09, 1.02, 0.95" in section and "warm job median 11.5 s" in section
     assert quickstart._integrator({"simulation": {"stats": {"method": "compiled"}}}) == "compiled"
     assert quickstart._integrator({}) is None
 
