@@ -181,12 +181,18 @@ def _fail(parser, message, code=2):
     return code
 
 
+# the progress display of the running ``synth`` (None otherwise): a warning ends its line
+_PROGRESS = None
+
+
 def _show_warning(message, category, filename, lineno, file=None, line=None):
     """One line per warning, without the library's file:line and source line."""
     from ._errors import LmihinfWarning
 
     tag = "warning" if issubclass(category, LmihinfWarning) else f"warning ({category.__name__})"
     text = " ".join(str(message).split())
+    if _PROGRESS is not None:   # a progress line being drawn: the warning on a line of its own
+        _PROGRESS.break_line()
     print(f"lmihinf: {tag}: {text}", file=sys.stderr if file is None else file)
 
 
@@ -274,15 +280,20 @@ def _run_manipulator(args):
 
 
 def _run_synth(args):
+    from ._progress import Progress
     from ._synth import run_synth
 
     created = _prepare_out(args.out)
+    global _PROGRESS
+    _PROGRESS = Progress(enabled=not args.quiet)
     try:
         report = run_synth(args.plant, args.out, nmeas=args.nmeas, ncon=args.ncon, method=args.method,
-                           gamma=args.gamma, crosscheck=args.crosscheck)
+                           gamma=args.gamma, crosscheck=args.crosscheck, progress=_PROGRESS)
     except BaseException:
         _remove_empty(created)
         raise
+    finally:
+        _PROGRESS = None
     return report.get("summary", "")
 
 

@@ -185,6 +185,35 @@ def test_synth_writes_verified_controller(tmp_path, kind, method, capsys):
     assert (out / "report.md").read_text().startswith("# lmihinf synth report")
 
 
+@pytest.mark.parametrize("method", ["lmi", "riccati"])
+def test_synth_shows_progress_of_a_long_design(tmp_path, method, monkeypatch, capsys):
+    # issue 18 item 4: a design that runs longer than PROGRESS_DELAY shows what it is doing
+    # and for how long (the delay set to 0 here: every design is "long"); --quiet none
+    import lmihinf._synth
+
+    monkeypatch.setattr(lmihinf._synth, "PROGRESS_DELAY", 0.0)
+    monkeypatch.setattr(lmihinf._synth, "_REDRAW", 0.001)
+    path = _plant_file(tmp_path)
+    assert main(["synth", str(path), "--method", method, "--out", str(tmp_path / "o")]) == 0
+    out, err = capsys.readouterr()
+    lines = err.replace("\r", "\n").splitlines()
+    assert any(ln.startswith(f"designing ({method}, 3 states)") for ln in lines), err
+    assert err.rstrip().splitlines()[-1].split("\r")[-1].startswith(f"designing ({method}, 3 states): done in ")
+    assert f"{method}: gamma_opt = " in out and "designing" not in out
+    assert main(["synth", str(path), "--method", method, "--out", str(tmp_path / "q"), "--quiet"]) == 0
+    assert capsys.readouterr() == ("", "")
+
+
+def test_synth_progress_detail_names_phase_and_sdp():
+    from lmihinf._synth import _describe
+
+    assert _describe("gamma_opt", dict(path=("gamma_opt",))) == "gamma opt"
+    assert _describe("sdp", dict(path=("gamma_opt",), variables=73, psd_cones=[7, 7, 12])) == \
+        "gamma opt: SDP of 73 unknowns (PSD blocks 7, 7, 12)"
+    assert _describe("assumptions", dict(path=("gamma_opt", "assumptions"))) == "gamma opt > assumptions"
+    assert _describe("verify", dict(path=())) == "verify"
+
+
 def test_synth_suboptimal_gamma(tmp_path):
     P = small_plant()
     path = _saved(tmp_path, P)

@@ -125,6 +125,31 @@ def test_stats_schema_is_common(method):
     assert st["times"]["total"] >= max(v for k, v in st["times"].items() if k != "total")
 
 
+@pytest.mark.parametrize("method", ["lmi", "riccati"])
+def test_phases_are_announced_to_an_observer(method):
+    from lmihinf import _stats
+
+    seen, outer = [], []
+    with _stats.observe(lambda what, info: outer.append(what)):
+        with _stats.observe(lambda what, info: seen.append((what, info))):
+            res = lmihinf.hinfsyn(examples.sb10fd_example(), method=method)
+        _stats.announce("after")     # the outer observer is back
+    lmihinf.hinfsyn(examples.sb10fd_example(), method=method)   # no observer: nothing recorded
+    assert outer == ["after"]
+    top = [w for w, info in seen if info["path"][:1] == (w,) or not info["path"]]
+    # every timed phase of the result was announced, in the order of the pipeline
+    assert set(res.stats["times"]) - {"total"} <= {w for w, _ in seen}
+    order = ["prepare", "gamma_opt", "controller", "verify"] if method == "lmi" else \
+        ["assumptions", "normalize", "gamma_search", "controller", "verify"]
+    assert [w for w in dict.fromkeys(top)] == order
+    sdps = [info for w, info in seen if w == "sdp"]
+    if method == "lmi":
+        assert sdps and sdps[0]["path"] == ("gamma_opt",) and sdps[0]["variables"] > 0
+        assert all(isinstance(c, int) and c > 0 for c in sdps[0]["psd_cones"])
+    else:
+        assert not sdps
+
+
 # --- boundary validation (issue 18 item 9) ----------------------------------------------
 def test_settings_replace_unknown_field_is_a_lmihinf_error():
     with pytest.raises(lmihinf.DimensionError, match="bogus"):

@@ -244,3 +244,13 @@ def test_progress_writes_to_given_stream(robot):
     quiet = io.StringIO()
     Progress(enabled=False, stream=quiet).start("x")
     assert quiet.getvalue() == ""
+    # a step of unknown length: its detail, and a shorter line blanks out the longer one
+    buf = io.StringIO()
+    p = Progress(stream=buf, min_interval=0.0)
+    p.start("designing", t0=0.0)
+    p.elapsed("a long phase name")
+    p.elapsed("short")
+    last = buf.getvalue().split("\r")[-1]
+    assert last.startswith("designing: short, ") and len(last) == len(buf.getvalue().split("\r")[-2])
+    p.break_line()
+    assert buf.getvalue().endswith("\n")

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 
+from .. import _stats
+
 __all__ = ["SolveInfo", "solve", "clarabel_options"]
 
 INFEASIBLE_STATUSES = ("infeasible", "infeasible_inaccurate")
@@ -106,6 +108,7 @@ def solve(problem, settings, build_time=0.0, defaults=False, chordal=True):
     size = dict(variables=int(sum(v.size for v in problem.variables())),
                 psd_cones=[int(c.shape[0]) for c in problem.constraints
                            if isinstance(c, cp.constraints.PSD)])
+    _stats.announce("sdp", **size)
     opts = dict(max_iter=int(settings.lmi_max_iter), time_limit=float(settings.lmi_time_limit)) \
         if defaults else clarabel_options(settings, chordal)
     info = _solve_once(problem, settings, build_time, size, opts)

@@ -13,6 +13,7 @@ import warnings
 import control
 import numpy as np
 
+from .. import _stats
 from .._errors import (AssumptionError, DimensionError, InfeasibleError, NumericalWarning,
                        VerificationError)
 from .._result import HinfResult, verify_controller
@@ -117,15 +118,14 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     times = {}
     N, bilinear, scale, Pc = _prepared(P, settings, times)
 
-    t = time.perf_counter()
     given = None
-    if gamma is not None:
-        given = feasibility(N, float(gamma), settings)
-    lo, best, evals = gamma_search(N, settings, scale=scale,
-                                   hi=float(gamma) if given is not None and given.feasible else None,
-                                   hi_result=given if given is not None and given.feasible else None)
+    with _stats.timed(times, "gamma_search"):
+        if gamma is not None:
+            given = feasibility(N, float(gamma), settings)
+        lo, best, evals = gamma_search(N, settings, scale=scale,
+                                       hi=float(gamma) if given is not None and given.feasible else None,
+                                       hi_result=given if given is not None and given.feasible else None)
     gamma_opt = best.gamma
-    times["gamma_search"] = time.perf_counter() - t
     if given is not None and not given.feasible:
         raise InfeasibleError(
             f"gamma = {gamma:.10g} is not achievable ({given.reason}); the optimum is "
@@ -158,10 +158,9 @@ _COORDINATES = ("Schur", "balanced")
 def _design_feasibility(Nc, g_design, settings, ctx):
     """The Glover-Doyle test at ``g_design`` in the coordinates ``Nc``; None (and a note)
     when it fails."""
-    t = time.perf_counter()
-    feas = feasibility(Nc, g_design, settings)
+    with _stats.timed(ctx["times"], "controller"):
+        feas = feasibility(Nc, g_design, settings)
     ctx["evals"].append((float(g_design), bool(feas.feasible), feas.reason))
-    ctx["times"]["controller"] = ctx["times"].get("controller", 0.0) + time.perf_counter() - t
     if feas.feasible:
         return feas
     ctx["notes"].append(f"design gamma {g_design:.10g} infeasible ({feas.reason})")
@@ -173,17 +172,16 @@ def _verified_design(Nc, feas, g_design, backoff, k, settings, ctx):
     in :data:`_COORDINATES`), verified on the plant: the HinfResult, or None (and a
     note) when it cannot be built or fails verification."""
     P, times, notes, evals, lo = ctx["P"], ctx["times"], ctx["notes"], ctx["evals"], ctx["lo"]
-    t = time.perf_counter()
     try:
-        K, X, Y = _controller(Nc, feas, ctx["bilinear"], P.dt, settings)
+        with _stats.timed(times, "controller"):
+            K, X, Y = _controller(Nc, feas, ctx["bilinear"], P.dt, settings)
     except AssumptionError as exc:
         ctx["last_exc"] = exc
         notes.append(f"backoff {backoff:g}: {exc}")
         return None
-    finally:
-        times["controller"] = times.get("controller", 0.0) + time.perf_counter() - t
     checks = dict(reason=feas.reason, margins=feas.margins, gamma_lower=lo,
                   parrott_bound=ctx["N"].parrott, backoff=backoff)
+    _stats.announce("verify")   # verify_controller times itself (tv)
     CL, ver, tv = verify_controller(P, K, g_design, settings, riccati_checks=checks, notes=tuple(notes))
     times["verify"] = times.get("verify", 0.0) + tv
     ctx["last_ver"] = ver
@@ -221,13 +219,11 @@ def _coordinates(N, Pc, settings):
 def _prepared(P, settings, times):
     """The assumptions checked, the continuous image, the normalized plant:
     ``(N, bilinear, scale, Pc)``; the phases' seconds into ``times``."""
-    t = time.perf_counter()
-    require_regular(P, settings)
-    times["assumptions"] = time.perf_counter() - t
-    t = time.perf_counter()
-    Pc, bilinear = _continuous_image(P, settings)
-    N = normalize(Pc, settings)
-    times["normalize"] = time.perf_counter() - t
+    with _stats.timed(times, "assumptions"):
+        require_regular(P, settings)
+    with _stats.timed(times, "normalize"):
+        Pc, bilinear = _continuous_image(P, settings)
+        N = normalize(Pc, settings)
     return N, bilinear, max(Pc.scale(), np.finfo(float).tiny), Pc
 
 

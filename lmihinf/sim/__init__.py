@@ -20,7 +20,7 @@ simulator runs; the robot model is passed in.
 """
 
 from ._closed_loop import SimulationError, SimulationResult, simulate
-from ._progress import Progress
+from .._progress import Progress
 from ._scenario import (PAPER_NOISE_POWER, PAPER_NOISE_SAMPLE_TIME, PAPER_REFERENCE, BandLimitedNoise,
                         SinusoidalReference, band_limited_noise, paper_initial_state, paper_reference)
 

@@ -84,7 +84,7 @@ import numpy as np
 from . import _compiled_setup
 from ._integrators import SOLVE_IVP_METHODS, CompiledIntegrator, SolveIvpIntegrator
 from ._loop import Scenario, SimulationError
-from ._progress import Progress
+from .._progress import Progress
 from ._scenario import paper_reference
 
 __all__ = ["simulate", "SimulationResult", "SimulationError"]

@@ -1,8 +1,8 @@
 """A one-line text progress display on stderr (no dependency).
 
-Long steps of the main job (the symbolic derivation, the simulation) report through a
-:class:`Progress`; ``enabled=False`` makes every call a no-op so that library users and
-tests see nothing.
+Long steps of the main job (the symbolic derivation, the simulation) and of ``lmihinf
+synth`` (a design that takes long) report through a :class:`Progress`; ``enabled=False``
+makes every call a no-op so that library users and tests see nothing.
 """
 
 from __future__ import annotations
@@ -34,19 +34,21 @@ class Progress:
         self._label = ""
         self._t0 = time.perf_counter()
         self._open = False
+        self._width = 0
 
     @property
     def stream(self):
         return self._stream if self._stream is not None else sys.stderr
 
-    def start(self, label):
-        """Begin a step called ``label``."""
+    def start(self, label, t0=None):
+        """Begin a step called ``label`` (that began at ``time.perf_counter()`` ``t0``, default now)."""
         if not self.enabled:
             return
         self._finish_line()
         self._label = label
-        self._t0 = time.perf_counter()
+        self._t0 = time.perf_counter() if t0 is None else float(t0)
         self._last = -float("inf")
+        self._width = len(label) + 4
         self.stream.write(f"{label} ...")
         self.stream.flush()
         self._open = True
@@ -66,17 +68,26 @@ class Progress:
         self.stream.flush()
         self._open = True
 
-    def elapsed(self):
-        """Redraw the current step with its elapsed time only (a step of unknown length)."""
+    def elapsed(self, detail=""):
+        """Redraw the current step with its elapsed time only (a step of unknown length),
+        after ``detail`` (what it is doing now) if given."""
         if not self.enabled:
             return
         now = time.perf_counter()
         if now - self._last < self._min_interval:
             return
         self._last = now
-        self.stream.write(f"\r{self._label}: {now - self._t0:.1f} s")
+        line = f"{self._label}: {detail + ', ' if detail else ''}{now - self._t0:.1f} s"
+        # blank out what a longer previous line leaves behind
+        self.stream.write("\r" + line + " " * max(0, self._width - len(line)))
+        self._width = len(line)
         self.stream.flush()
         self._open = True
+
+    def break_line(self):
+        """End an open line (so that another message, e.g. a warning, starts on its own)."""
+        if self.enabled:
+            self._finish_line()
 
     def done(self, message=""):
         """End the current step, printing its wall time and an optional message."""
