@@ -36,9 +36,9 @@ def _describe(what, info):
 
 
 @contextmanager
-def _progress_line(progress, label, delay=None):
+def _progress_line(progress, label):
     """While the body (a design) runs, redraw ``label: phase, time`` on ``progress`` every
-    half second from ``delay`` s (default :data:`PROGRESS_DELAY`) on, in a thread; the
+    half second from :data:`PROGRESS_DELAY` s on, in a thread; the
     phase from the design's announcements (:func:`lmihinf._stats.observe`). A line drawn is
     ended with the design's time; a design that ends sooner leaves no trace."""
     if progress is None or not progress.enabled:
@@ -49,7 +49,7 @@ def _progress_line(progress, label, delay=None):
     t0 = time.perf_counter()
 
     def tick():
-        if stop.wait(PROGRESS_DELAY if delay is None else delay):
+        if stop.wait(PROGRESS_DELAY):
             return
         progress.start(label, t0)
         state["drawn"] = True

@@ -181,9 +181,8 @@ def _verified_design(Nc, feas, g_design, backoff, k, settings, ctx):
         return None
     checks = dict(reason=feas.reason, margins=feas.margins, gamma_lower=lo,
                   parrott_bound=ctx["N"].parrott, backoff=backoff)
-    _stats.announce("verify")   # verify_controller times itself (tv)
-    CL, ver, tv = verify_controller(P, K, g_design, settings, riccati_checks=checks, notes=tuple(notes))
-    times["verify"] = times.get("verify", 0.0) + tv
+    with _stats.timed(times, "verify"):
+        CL, ver, _ = verify_controller(P, K, g_design, settings, riccati_checks=checks, notes=tuple(notes))
     ctx["last_ver"] = ver
     if not ver.passed:
         notes.append(f"backoff {backoff:g} ({_COORDINATES[k]} coordinates): {ver.summary()}")
