@@ -87,10 +87,15 @@ def plant(case):
 
 
 def _timed(fn, P):
+    """``fn(P)``, repeated when short: ``time`` (and ``t_synthesis``) the medians over the
+    runs, each taken per run (the first run's phases alone against the median total had
+    given sp211 a negative time without the verification)."""
     out = fn(P)
     if out["time"] < REPEAT_BELOW:
-        times = [out["time"]] + [fn(P)["time"] for _ in range(2)]
-        out["time"] = statistics.median(times)
+        runs = [out] + [fn(P) for _ in range(2)]
+        for key in ("time", "t_synthesis"):
+            if key in out:
+                out[key] = statistics.median(r[key] for r in runs)
     return out
 
 
@@ -100,7 +105,7 @@ def task_riccati(case):
 
     def run(P):
         out = _tools.synth_lmihinf(P, "riccati")
-        out["t_verify"] = out["stats"]["times"].get("verify", 0.0)
+        out["t_synthesis"] = out["time"] - out["stats"]["times"].get("verify", 0.0)
         return out
 
     out = _timed(run, P)
@@ -153,7 +158,7 @@ def run_case(case, timeout):
         if out["status"] != "ok":
             row[f"error_{tag}"] = f"{out.get('error_class', out['status'])}: {str(out.get('error_message', ''))[:200]}"
     v = ric.get("value") or {}
-    row["t_riccati_synthesis"] = (v["time"] - v["t_verify"]) if v else None
+    row["t_riccati_synthesis"] = v["t_synthesis"] if v else None
     row["gamma_iterations"] = v.get("gamma_iterations")
     ok = row["t_riccati"] is not None and row["t_control"]
     row["ratio"] = row["t_riccati"] / row["t_control"] if ok else None
