@@ -69,7 +69,7 @@ def _timed(cmd, cwd, env, log):
 def _job(venv, workdir, out, cache, log):
     env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "PYTHONPATH")}
     # matplotlib's font cache too starts empty (a new user's), and persists to the warm run
-    env.update(LMIHINF_CACHE_DIR=str(cache), MPLCONFIGDIR=str(Path(cache).parent / "matplotlib"),
+    env.update(LMIHINF_CACHE_DIR=str(cache), MPLCONFIGDIR=str(Path(f"{cache}-matplotlib")),
                MPLBACKEND="Agg")
     seconds, proc = _timed([venv / "bin" / "lmihinf", "manipulator", "--out", out], workdir, env, log)
     report = json.loads((Path(workdir) / out / "report.json").read_text())
@@ -90,6 +90,8 @@ def main(argv=None):
     ap.add_argument("--pairs", type=int, default=3, help="(cold, warm) job pairs (default 3)")
     ap.add_argument("--out", type=Path, default=HERE / "results" / "quickstart.json")
     args = ap.parse_args(argv)
+    if args.pairs < 1:
+        ap.error("--pairs: expected an integer >= 1")
     lines = []
 
     def log(msg):
@@ -113,7 +115,7 @@ def main(argv=None):
         seed_line = next((ln.strip() for ln in (pip.stdout + pip.stderr).splitlines()
                           if "lmihinf: simulator kernels" in ln), None)
         pairs = []
-        for k in range(max(1, args.pairs)):
+        for k in range(args.pairs):
             cache = tmp / f"cache-{k}"   # new, empty: a first run's caches
             cold = _job(venv, clone, f"out-{k}-cold", cache, log)
             warm = _job(venv, clone, f"out-{k}-warm", cache, log)

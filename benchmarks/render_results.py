@@ -282,8 +282,10 @@ def _quickstart(d):
         out += [f"| {k} | {_num(_fnum(cold['times'][k]), 3)} | {_num(_fnum(warm.get('times', {}).get(k)), 3)} |"
                 for k in keys]
         out.append("")
-    warned = (cold.get("warnings") or []) + (warm.get("warnings") or [])
-    return out + ([f"Warnings printed: {len(warned)}.", ""] if warned else ["No warning printed.", ""])
+    jobs = [r for step, r in rows.items() if step.startswith("job_")]   # every pair's jobs
+    warned = [w for r in jobs for w in (r.get("warnings") or [])]
+    return out + ([f"Warnings printed: {len(warned)} (in {len(jobs)} jobs).", ""] if warned
+                  else [f"No warning printed (in {len(jobs)} jobs).", ""])
 
 
 TRUST_OUTCOMES = ("correct", "specific error", "wrong gamma", "unstable loop", "norm above claim", "hang",

@@ -7,7 +7,9 @@ makes every call a no-op so that library users and tests see nothing.
 
 from __future__ import annotations
 
+import shutil
 import sys
+import threading
 import time
 
 __all__ = ["Progress"]
@@ -35,6 +37,8 @@ class Progress:
         self._t0 = time.perf_counter()
         self._open = False
         self._width = 0
+        # the redraw thread of a long step (lmihinf synth) and the main thread's warnings
+        self._lock = threading.RLock()
 
     @property
     def stream(self):
@@ -44,67 +48,80 @@ class Progress:
         """Begin a step called ``label`` (that began at ``time.perf_counter()`` ``t0``, default now)."""
         if not self.enabled:
             return
-        self._finish_line()
-        self._label = label
-        self._t0 = time.perf_counter() if t0 is None else float(t0)
-        self._last = -float("inf")
-        self._width = len(label) + 4
-        self.stream.write(f"{label} ...")
-        self.stream.flush()
-        self._open = True
+        with self._lock:
+            self._finish_line()
+            self._label = label
+            self._t0 = time.perf_counter() if t0 is None else float(t0)
+            self._last = -float("inf")
+            self._width = len(label) + 4
+            self.stream.write(f"{label} ...")
+            self.stream.flush()
+            self._open = True
 
     def update(self, done, total, unit=""):
         """Report ``done`` out of ``total`` (redrawn at most every ``min_interval`` s)."""
         if not self.enabled:
             return
-        now = time.perf_counter()
-        if now - self._last < self._min_interval and done < total:
-            return
-        self._last = now
-        frac = 0.0 if total <= 0 else min(1.0, done / total)
-        bar = "#" * int(20 * frac) + "-" * (20 - int(20 * frac))
-        self.stream.write(f"\r{self._label}: [{bar}] {done:.4g}/{total:.4g}{unit} "
-                          f"({now - self._t0:.1f} s)")
-        self.stream.flush()
-        self._open = True
+        with self._lock:
+            now = time.perf_counter()
+            if now - self._last < self._min_interval and done < total:
+                return
+            self._last = now
+            frac = 0.0 if total <= 0 else min(1.0, done / total)
+            bar = "#" * int(20 * frac) + "-" * (20 - int(20 * frac))
+            self.stream.write(f"\r{self._label}: [{bar}] {done:.4g}/{total:.4g}{unit} "
+                              f"({now - self._t0:.1f} s)")
+            self.stream.flush()
+            self._open = True
 
     def elapsed(self, detail=""):
         """Redraw the current step with its elapsed time only (a step of unknown length),
-        after ``detail`` (what it is doing now) if given."""
+        after ``detail`` (what it is doing now) if given; the line is cut to the
+        terminal's width (a wrapped line would not be redrawn in place)."""
         if not self.enabled:
             return
-        now = time.perf_counter()
-        if now - self._last < self._min_interval:
-            return
-        self._last = now
-        line = f"{self._label}: {detail + ', ' if detail else ''}{now - self._t0:.1f} s"
-        # blank out what a longer previous line leaves behind
-        self.stream.write("\r" + line + " " * max(0, self._width - len(line)))
-        self._width = len(line)
-        self.stream.flush()
-        self._open = True
+        with self._lock:
+            now = time.perf_counter()
+            if now - self._last < self._min_interval:
+                return
+            self._last = now
+            clock = f"{now - self._t0:.1f} s"
+            room = shutil.get_terminal_size((120, 24)).columns - 1 - len(self._label) - len(clock) - 4
+            if len(detail) > room:
+                detail = detail[:max(room - 3, 0)] + "..."
+            self._redraw(f"{self._label}: {detail + ', ' if detail else ''}{clock}")
+            self._open = True
 
     def break_line(self):
         """End an open line (so that another message, e.g. a warning, starts on its own)."""
         if self.enabled:
-            self._finish_line()
+            with self._lock:
+                self._finish_line()
 
     def done(self, message=""):
         """End the current step, printing its wall time and an optional message."""
         if not self.enabled:
             return
-        extra = f", {message}" if message else ""
-        self.stream.write(f"\r{self._label}: done in {time.perf_counter() - self._t0:.2f} s{extra}"
-                          + " " * 20 + "\n")
-        self.stream.flush()
-        self._open = False
+        with self._lock:
+            extra = f", {message}" if message else ""
+            self._redraw(f"{self._label}: done in {time.perf_counter() - self._t0:.2f} s{extra}", pad=20)
+            self.stream.write("\n")
+            self.stream.flush()
+            self._open = False
 
     def note(self, message):
         """Print a line of its own."""
         if not self.enabled:
             return
-        self._finish_line()
-        self.stream.write(message + "\n")
+        with self._lock:
+            self._finish_line()
+            self.stream.write(message + "\n")
+            self.stream.flush()
+
+    def _redraw(self, line, pad=0):
+        """``line`` over the current one, blanking what a longer previous line leaves behind."""
+        self.stream.write("\r" + line + " " * max(pad, self._width - len(line)))
+        self._width = len(line)
         self.stream.flush()
 
     def _finish_line(self):

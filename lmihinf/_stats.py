@@ -68,9 +68,9 @@ def announce(what, **info):
 def timed(times, name):
     """Announce phase ``name`` and add the wall time of the ``with`` body to ``times[name]``."""
     token = _path.set(_path.get() + (str(name),))
-    announce(name)
     t0 = time.perf_counter()
     try:
+        announce(name)
         yield
     finally:
         times[name] = times.get(name, 0.0) + time.perf_counter() - t0

@@ -40,7 +40,8 @@ def _progress_line(progress, label):
     """While the body (a design) runs, redraw ``label: phase, time`` on ``progress`` every
     half second from :data:`PROGRESS_DELAY` s on, in a thread; the
     phase from the design's announcements (:func:`lmihinf._stats.observe`). A line drawn is
-    ended with the design's time; a design that ends sooner leaves no trace."""
+    ended with the design's time (and "stopped" when it raised, whose message follows);
+    a design that ends sooner leaves no trace."""
     if progress is None or not progress.enabled:
         yield
         return
@@ -61,13 +62,15 @@ def _progress_line(progress, label):
     thread = threading.Thread(target=tick, daemon=True)
     with _stats.observe(lambda what, info: state.__setitem__("detail", _describe(what, info))):
         thread.start()
+        ended = "stopped"
         try:
             yield
+            ended = ""
         finally:
             stop.set()
             thread.join()
             if state["drawn"]:
-                progress.done()
+                progress.done(ended)
 
 
 def run_synth(plant_path, out_dir, *, nmeas=None, ncon=None, method="lmi", gamma=None, crosscheck=False,

@@ -269,15 +269,18 @@ def test_renderer_quickstart_section(tmp_path):
                  {"step": "job_warm", "times": dict(times, simulation=8.5), "warnings": []}]})
     section = render_results.render(results)
     assert "Cold / warm 1.09" in section and "integrator compiled" in section
-    assert "| simulation | 9 | 8.5 |" in section and "No warning printed." in section
+    assert "| simulation | 9 | 8.5 |" in section and "No warning printed (in 2 jobs)." in section
     # several (cold, warm) pairs: the median ratio, each pair's, the warm jobs' median
     data = json.loads((results / "quickstart.json").read_text())
     data["summary"].update({"job cold / warm": 1.02, "job cold / warm, each pair": [1.09, 1.02, 0.95],
                             "job warm, median [s]": 11.5, "pairs": 3})
+    data["rows"] += [{"step": "job_cold_1", "times": times, "warnings": []},
+                     {"step": "job_warm_1", "times": times, "warnings": ["lmihinf: warning: x"]}]
     _runner.write_json(results / "quickstart.json", data)
     section = render_results.render(results)
     assert "over 3 pairs of jobs" in section and "median 1.02" in section
     assert "each pair: 1.09, 1.02, 0.95" in section and "warm job median 11.5 s" in section
+    assert "Warnings printed: 1 (in 4 jobs)." in section   # a later pair's warning counts too
     assert quickstart._integrator({"simulation": {"stats": {"method": "compiled"}}}) == "compiled"
     assert quickstart._integrator({}) is None
 

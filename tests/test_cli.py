@@ -202,6 +202,10 @@ def test_synth_shows_progress_of_a_long_design(tmp_path, method, monkeypatch, ca
     assert f"{method}: gamma_opt = " in out and "designing" not in out
     assert main(["synth", str(path), "--method", method, "--out", str(tmp_path / "q"), "--quiet"]) == 0
     assert capsys.readouterr() == ("", "")
+    # a design that fails: its line ends "stopped", then the error's own line
+    assert main(["synth", str(path), "--method", "riccati", "--gamma", "1e-6", "--out", str(tmp_path / "f")]) == 1
+    err = capsys.readouterr().err.replace("\r", "\n")
+    assert "s, stopped" in err and err.rstrip().splitlines()[-1].startswith("lmihinf: error: InfeasibleError")
 
 
 def test_synth_progress_detail_names_phase_and_sdp():

@@ -254,3 +254,11 @@ def test_progress_writes_to_given_stream(robot):
     assert last.startswith("designing: short, ") and len(last) == len(buf.getvalue().split("\r")[-2])
     p.break_line()
     assert buf.getvalue().endswith("\n")
+    # the final line blanks out a longer last redraw
+    buf = io.StringIO()
+    p = Progress(stream=buf, min_interval=0.0)
+    p.start("designing")
+    p.elapsed("x" * 60)
+    p.done()
+    last = buf.getvalue().split("\r")[-1]
+    assert last.startswith("designing: done in ") and len(last.rstrip("\n")) >= len("designing: ") + 60

@@ -275,6 +275,11 @@ def test_rate_atol_per_generalized_coordinate(numba, robot2):
     loose = simulate(robot2, K, method="compiled", rate_atol=joints, **kw)
     assert loose.stats["steps"] < runs["compiled"].stats["steps"]
     for bad, what in ((np.full(nd + 1, 1e-6), "shape"), (np.r_[np.full(nd - 1, 1e-6), -1.0], "> 0"),
-                      ("x", "number")):
+                      ("x", "number"), (True, "number"), ([True] * nd, "number"), (["1e-6"] * nd, "number"),
+                      ([None] * nd, "number"), (np.nan, "> 0")):
         with pytest.raises(SimulationError, match=f"rate_atol: .*{what}"):
             simulate(robot2, K, method="compiled", rate_atol=bad, **kw)
+    # numpy scalars and 0-d arrays are numbers like any
+    for same in (np.float32(9e-6), np.array(9e-6)):
+        run = simulate(robot2, K, method="compiled", rate_atol=same, **kw)
+        assert run.stats["rate_atol"] == float(np.float64(same)) and isinstance(run.stats["rate_atol"], float)

@@ -236,8 +236,10 @@ def optimum(P, settings=DEFAULT_SETTINGS):
     bracket's lower end (not a proof). Raises as :func:`synthesize` does on the
     assumptions.
     """
-    N, _, scale, _ = _prepared(P, settings, {})
-    lo, best, evals = gamma_search(N, settings, scale=scale)
+    times = {}
+    N, _, scale, _ = _prepared(P, settings, times)
+    with _stats.timed(times, "gamma_search"):
+        lo, best, evals = gamma_search(N, settings, scale=scale)
     return float(best.gamma), float(lo), evals
 
 
@@ -252,8 +254,10 @@ def optimum_certificates(P, settings=DEFAULT_SETTINGS):
     """
     if P.dt != 0:
         raise DimensionError("optimum_certificates: a continuous-time plant is required")
-    N, _, scale, _ = _prepared(P, settings, {})
-    _, best, _ = gamma_search(N, settings, scale=scale)
+    times = {}
+    N, _, scale, _ = _prepared(P, settings, times)
+    with _stats.timed(times, "gamma_search"):
+        _, best, _ = gamma_search(N, settings, scale=scale)
     return float(best.gamma), N.user_X(best.X), N.user_Y(best.Y)
 
 

@@ -317,17 +317,16 @@ def _result(sc, traj, stats):
 
 
 def _rate_atol(rate_atol, ndof):
-    """``rate_atol`` validated: a float, or a float array of shape (ndof,)."""
-    if isinstance(rate_atol, (int, float, np.floating)) and not isinstance(rate_atol, bool):
-        values, out = np.array([rate_atol], float), float(rate_atol)
-    else:
-        try:
-            values = out = np.array(rate_atol, dtype=float)
-        except (TypeError, ValueError):
-            raise SimulationError(f"rate_atol: expected a number or {ndof} numbers > 0, found {rate_atol!r}") from None
-        if values.shape != (ndof,):
-            raise SimulationError(f"rate_atol: expected a number or shape ({ndof},) (one per generalized coordinate), "
-                                  f"found shape {values.shape}")
+    """``rate_atol`` validated: a float, or a float array of shape (ndof,).
+
+    Numbers only (integers or floats, numpy's too): no booleans, strings or objects."""
+    values = None if isinstance(rate_atol, (str, bytes)) else np.asarray(rate_atol)
+    if values is None or values.dtype.kind not in "iuf":
+        raise SimulationError(f"rate_atol: expected a number or {ndof} numbers > 0, found {rate_atol!r}")
+    values = values.astype(float)
+    if values.ndim and values.shape != (ndof,):
+        raise SimulationError(f"rate_atol: expected a number or shape ({ndof},) (one per generalized coordinate), "
+                              f"found shape {values.shape}")
     if not (np.all(values > 0) and np.all(np.isfinite(values))):
         raise SimulationError(f"rate_atol: expected numbers > 0, found {rate_atol!r}")
-    return out
+    return float(values) if values.ndim == 0 else values
