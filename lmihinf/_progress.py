@@ -69,9 +69,7 @@ class Progress:
             self._last = now
             frac = 0.0 if total <= 0 else min(1.0, done / total)
             bar = "#" * int(20 * frac) + "-" * (20 - int(20 * frac))
-            self.stream.write(f"\r{self._label}: [{bar}] {done:.4g}/{total:.4g}{unit} "
-                              f"({now - self._t0:.1f} s)")
-            self.stream.flush()
+            self._redraw(f"{self._label}: [{bar}] {done:.4g}/{total:.4g}{unit} ({now - self._t0:.1f} s)")
             self._open = True
 
     def elapsed(self, detail=""):

@@ -37,7 +37,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-__all__ = ["SEED_DIR", "CHILD", "bare_packages", "child_command", "numba_subpath", "build_seed", "install_seed"]
+__all__ = ["SEED_DIR", "bare_packages", "child_command", "numba_subpath", "build_seed", "install_seed"]
 
 SEED_DIR = Path(__file__).resolve().with_name("_numba_seed")
 
@@ -53,12 +53,11 @@ for name, path in (("lmihinf", {root!r}), ("lmihinf.sim", {sim!r})):
 _MAIN = """from lmihinf.sim._warmup import main
 sys.exit(main())
 """
-CHILD = _BARE + _MAIN
 
 
 def bare_packages(sim_dir):
     """The program lines that make ``lmihinf`` and ``lmihinf.sim`` bare packages of the
-    package directory ``sim_dir`` (the start of :data:`CHILD`)."""
+    package directory ``sim_dir`` (the start of :func:`child_command`'s program)."""
     sim = Path(sim_dir).resolve()
     return _BARE.format(root=str(sim.parent), sim=str(sim))
 

@@ -9,7 +9,7 @@ simulation then loads it in a fraction of a second. The kernels' types do not de
 the robot, so the child compiles with a stand-in chain and neither derives nor loads a
 model, and it does not run the package's ``__init__`` modules either:
 they import scipy and the whole library, a second or more before the compilation could
-start (``python -X importtime``; the program is :data:`lmihinf.sim._seed.CHILD`). With a
+start (``python -X importtime``; the program is :func:`lmihinf.sim._seed.child_command`). With a
 warm cache, or the kernels compiled with the wheel (:mod:`lmihinf.sim._seed`), the child
 only loads them and exits. A child that fails costs nothing but its time: the simulation
 compiles in the main process then (with a progress line).
