@@ -10,6 +10,7 @@ each. Every option is checked before any design starts, so a mistake costs no wa
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -19,7 +20,7 @@ from pathlib import Path
 
 from ._cli_study import STUDY_COMMANDS, add_study_commands, run_study_command
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "console_main", "build_parser"]
 
 #: Weight groups of the manipulator's generalized plant and their lengths on the 2-mode
 #: design model (3 joints; the flexible groups w_q, z_q hold q and dq of 2 modes).
@@ -336,5 +337,21 @@ def main(argv=None):
     return 0
 
 
+def console_main():
+    """The ``lmihinf`` console script (and ``python -m lmihinf``): :func:`main`, then
+    ``gc.freeze()`` before the interpreter exits.
+
+    Why: at exit the interpreter's last garbage collections traverse every object the run
+    created (numba's, cvxpy's and matplotlib's modules, the derived models); frozen, they
+    are skipped -- the exit of the main job took half a second before
+    (``benchmarks/results/cli_exit.json``). Nothing else changes: buffers are flushed and
+    ``atexit`` handlers run as usual. Not done by :func:`main`, which a host program may
+    call and whose objects it must still collect.
+    """
+    code = main()
+    gc.freeze()
+    return code
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console_main())
