@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["plot_joints", "plot_modes", "plot_torques", "plot_singular_values", "sigma_response",
-           "save_figures", "simulation_figures", "draw_figure"]
+           "save_figures"]
 
 _REF_STYLE = dict(color="k", ls="--", lw=1.0)
 
@@ -196,22 +196,6 @@ def plot_singular_values(designs, omega=None, title="Closed-loop singular values
     return fig
 
 
-def simulation_figures(t_zoom=None):
-    """The simulation's figures: ``[(file name, plotting function name, keywords), ...]``."""
-    return [("fig5_joints.png", "plot_joints", {}),
-            ("fig6_modes.png", "plot_modes", dict(t_zoom=t_zoom)),
-            ("fig7_torques.png", "plot_torques", dict(t_zoom=t_zoom))]
-
-
-def draw_figure(out_dir, name, function, sim, keywords):
-    """``function`` (a name of this module) of ``sim`` saved as ``out_dir / name``; returns ``name``."""
-    from pathlib import Path
-
-    fig = globals()[function](sim, **keywords)
-    fig.savefig(Path(out_dir) / name)
-    return name
-
-
 def save_figures(out_dir, sim=None, designs=None, *, t_zoom=None, prefix=""):
     """Write the study's PNGs into ``out_dir`` and return their file names.
 
@@ -229,10 +213,13 @@ def save_figures(out_dir, sim=None, designs=None, *, t_zoom=None, prefix=""):
 
     out_dir = Path(out_dir)
     names = []
+    figs = []
     if sim is not None:
-        names += [draw_figure(out_dir, prefix + name, function, sim, kw)
-                  for name, function, kw in simulation_figures(t_zoom)]
+        figs += [("fig5_joints.png", plot_joints(sim)), ("fig6_modes.png", plot_modes(sim, t_zoom=t_zoom)),
+                 ("fig7_torques.png", plot_torques(sim, t_zoom=t_zoom))]
     if designs:
-        plot_singular_values(designs).savefig(out_dir / (prefix + "sigma.png"))
-        names.append(prefix + "sigma.png")
+        figs.append(("sigma.png", plot_singular_values(designs)))
+    for name, fig in figs:
+        fig.savefig(out_dir / (prefix + name))
+        names.append(prefix + name)
     return names

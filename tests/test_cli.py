@@ -1,9 +1,11 @@
 """The command line: error paths (exit code 2, messages naming the option / file / array)
 and ``lmihinf synth`` on plants stored as .npz, .mat and .json."""
 
+import gc
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +16,8 @@ import lmihinf.cli
 import lmihinf.examples
 from lmihinf._io import PlantFileError, read_plant
 from lmihinf.cli import main
+
+_ROOT = Path(__file__).resolve().parents[1]
 
 
 def small_plant():
@@ -531,3 +535,20 @@ def test_weight_sizes_match_the_design_plant():
         assert paper_plant(robot, theta0=THETA_STAR, weights=w).nx == base.nx
         with pytest.raises(ValueError, match=rf"weights\['{group}'\]"):
             paper_plant(robot, theta0=THETA_STAR, weights=dict(DEFAULT_WEIGHTS, **{group: [2.0] * (n + 1)}))
+
+
+def test_console_main_freezes_the_collector_after_main(monkeypatch):
+    from lmihinf import cli
+
+    calls = []
+    monkeypatch.setattr(cli, "main", lambda: calls.append("main") or 7)
+    monkeypatch.setattr(gc, "freeze", lambda: calls.append("freeze"))
+    assert cli.console_main() == 7
+    assert calls == ["main", "freeze"]
+
+
+def test_the_console_script_is_console_main():
+    tomllib = pytest.importorskip("tomllib")   # Python >= 3.11
+    scripts = tomllib.loads((_ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts["lmihinf"] == "lmihinf.cli:console_main"
+    assert "console_main()" in (_ROOT / "lmihinf" / "__main__.py").read_text()

@@ -57,12 +57,6 @@ SIM_RTOL, SIM_ATOL = 1e-5, 3e-7
 SIM_RATE_ATOL = 30 * SIM_ATOL
 #: ``simulate`` keywords of the job's tolerances.
 SIM_TOLERANCES = dict(rtol=SIM_RTOL, atol=SIM_ATOL, rate_atol=SIM_RATE_ATOL)
-#: Shortest simulated horizon (s) for which Fig. 6 is drawn in a worker process
-#: (:mod:`lmihinf.study._figure_worker`): its start and warm-up take one to two seconds of
-#: the other core, and the simulation ~0.1 s per simulated second
-#: (``benchmarks/results/sim_speed.json``), so below this it would not be ready in time
-#: and the job's exit would wait for it.
-FIGURE_WORKER_MIN_T_FINAL = 20.0
 
 
 def simulate_job(robot, K, *, t_final, seed, progress, label):
@@ -122,7 +116,6 @@ class _Job:
     robot_d: object = None
     robot_s: object = None
     warmup: object = None
-    figure_worker: object = None
     designs: dict = field(default_factory=dict)
     damped: dict | None = None
     sims: dict = field(default_factory=dict)
@@ -332,21 +325,13 @@ def run_manipulator(out_dir, *, method="lmi", t_final=100.0, sim_modes=4, seed=0
     if figures:
         # while the simulations run on the other core (the integrator releases the GIL)
         job.files += pipe.run("figures_designs", "writing the design figure", lambda: _design_figures(job))
-    try:
-        if sims and figures and job.t_final >= FIGURE_WORKER_MIN_T_FINAL:
-            from ._figure_worker import FigureWorker
-
-            job.figure_worker = FigureWorker()   # warms up while the simulation runs
-        if sims:
-            job.sims = sims.collect(pipe.times)
-            for key, sim in job.sims.items():
-                np.savez(job.out / f"{key}.npz", **sim.to_arrays())
-                job.files.append(f"{key}.npz")
-        if figures:
-            job.files += pipe.run("figures", "writing the figures", lambda: _figures(job))
-    finally:
-        if job.figure_worker is not None:
-            job.figure_worker.close()
+    if sims:
+        job.sims = sims.collect(pipe.times)
+        for key, sim in job.sims.items():
+            np.savez(job.out / f"{key}.npz", **sim.to_arrays())
+            job.files.append(f"{key}.npz")
+    if figures:
+        job.files += pipe.run("figures", "writing the figures", lambda: _figures(job))
     report = _assemble(job, pipe.times)
     pipe.times["total"] = time.perf_counter() - t_all
     report["summary"] = summary(report)
@@ -440,11 +425,7 @@ def _figures(job):
     """The simulation's figures (Figs. 5-7) and, for a damped design, its pole map."""
     from .. import plots
 
-    sim, t_zoom = job.sims.get("simulation"), min(job.t_transient, job.t_final / 2)
-    if sim is not None and job.figure_worker is not None:
-        files = job.figure_worker.save(job.out, sim, t_zoom)
-    else:
-        files = plots.save_figures(job.out, sim, None, t_zoom=t_zoom)
+    files = plots.save_figures(job.out, job.sims.get("simulation"), None, t_zoom=min(job.t_transient, job.t_final / 2))
     if job.damped:
         import matplotlib.pyplot as plt
 
