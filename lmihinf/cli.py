@@ -344,7 +344,7 @@ def console_main():
     Why: at exit the interpreter's last garbage collections traverse every object the run
     created (numba's, cvxpy's and matplotlib's modules, the derived models); frozen, they
     are skipped -- the exit of the main job took half a second before
-    (``benchmarks/results/cli_exit.json``). Nothing else changes: buffers are flushed and
+    (``benchmarks/results/cli_overhead.json``). Nothing else changes: buffers are flushed and
     ``atexit`` handlers run as usual. Not done by :func:`main`, which a host program may
     call and whose objects it must still collect.
     """
