@@ -34,3 +34,15 @@ def test_api_at_a_glance_snippet_runs():
     assert res.verification.passed
     assert res.gamma < 20.0
     assert namespace["Pm"].nx == 6 and namespace["Pm"].nw == 16
+
+
+def test_every_result_file_the_readme_cites_exists():
+    """A result file renamed or re-run under another name leaves its README numbers
+    without a source: every ``name.json`` the README cites is in ``benchmarks/results``."""
+    text = (ROOT / "README.md").read_text()
+    results = ROOT / "benchmarks" / "results"
+    cited = set(re.findall(r"`(?:benchmarks/results/|results/)?([\w/]+\.json)`", text))
+    cited -= {"report.json"}   # the job's own output, not a measurement
+    assert {"quickstart.json", "sim_speed.json"} <= cited
+    missing = sorted(c for c in cited if not (results / c).is_file() and not list(results.rglob(c)))
+    assert not missing, f"README cites result files that do not exist: {missing}"
