@@ -262,3 +262,88 @@ def test_progress_writes_to_given_stream(robot):
     p.done()
     last = buf.getvalue().split("\r")[-1]
     assert last.startswith("designing: done in ") and len(last.rstrip("\n")) >= len("designing: ") + 60
+
+
+# -- the defects of an independent review (2026-12-18), each as it was reproduced --------
+
+def test_lsoda_stops_a_blow_up_inside_a_segment(robot):
+    """A terminal event, not only the check at segment ends: a loop that leaves the bounded
+    region within a 0.1 s segment is stopped there (it had integrated on to 1e7 for minutes)."""
+    bad = control.ss(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), -5e3 * np.eye(3))
+    sim = simulate(robot, bad, t_final=0.5, x0=paper_initial_state(1), friction=False, max_state=10.0,
+                   method="LSODA")
+    assert sim.diverged and sim.t[-1] < 0.1
+    assert np.all(np.abs(np.hstack([sim.theta, sim.q, sim.dtheta, sim.dq])) <= 10.0)
+    # stopped at the crossing: 30 right-hand sides (886 when the segment was integrated to its end)
+    assert sim.stats["nfev"] < 200
+
+
+def test_a_run_diverged_at_the_start_keeps_its_first_row_and_metrics_say_why(robot):
+    K = pd_controller()
+    x0 = paper_initial_state(1)   # |theta_1(0)| = 1.6 > max_state
+    sim = simulate(robot, K, t_final=0.3, x0=x0, max_state=1.0, method="LSODA")
+    assert sim.diverged and sim.t.size == 1 and sim.t[0] == 0.0
+    np.testing.assert_array_equal(sim.theta[0], x0[:3])
+    empty = type(sim)(t=sim.t[:0], theta=sim.theta[:0], dtheta=sim.dtheta[:0], q=sim.q[:0], dq=sim.dq[:0],
+                      theta_ref=sim.theta_ref[:0], noise=sim.noise[:0], tau=sim.tau[:0], diverged=True)
+    with pytest.raises(ValueError, match="no output rows"):
+        empty.rms_error()
+
+
+@pytest.mark.parametrize("controller, message", [
+    ((np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), np.eye(3), -0.05), "sample time dt"),
+    (([], [], [], np.eye(3), float("nan")), "sample time dt"),
+    (([], [], [], np.full((3, 3), np.nan)), "D has non-finite entries"),
+])
+def test_bad_controllers_are_refused(robot, controller, message):
+    with pytest.raises(SimulationError, match=message):
+        simulate(robot, controller, t_final=0.2, method="LSODA")
+
+
+def test_a_static_gain_given_as_empty_lists_runs(robot):
+    D = np.diag([8.0, 0.4, 0.2])
+    a = simulate(robot, ([], [], [], D), t_final=0.2, method="LSODA")
+    b = simulate(robot, control.ss(np.zeros((0, 0)), np.zeros((0, 3)), np.zeros((3, 0)), D), t_final=0.2,
+                 method="LSODA")
+    np.testing.assert_array_equal(a.theta, b.theta)
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(x0=np.full(8, np.nan)), "x0: expected finite"),
+    (dict(max_state=-1.0), "max_state"),
+    (dict(max_state=float("nan")), "max_state"),
+    (dict(rtol=-1e-6), "rtol"),
+])
+def test_non_finite_or_negative_settings_are_refused(robot, kw, message):
+    with pytest.raises(SimulationError, match=message):
+        simulate(robot, pd_controller(), t_final=0.2, method="LSODA", **kw)
+
+
+def test_noise_with_a_bad_hold_time_or_values_is_refused():
+    with pytest.raises(ValueError, match="sample_time"):
+        BandLimitedNoise(-0.1, np.zeros((3, 3)), 1.0)
+    with pytest.raises(ValueError, match="values"):
+        BandLimitedNoise(0.1, np.array([[0.0, np.nan, 0.0]]), 1.0)
+
+
+def test_a_scalar_only_or_constant_reference_runs_and_a_wrong_one_is_named(robot):
+    K = pd_controller()
+    ref = lambda t: np.array([0.2 * math.sin(t), 0.0, 0.0])  # noqa: E731 - scalars only
+    sim = simulate(robot, K, t_final=0.5, reference=ref, method="LSODA")
+    np.testing.assert_allclose(sim.theta_ref[:, 0], 0.2 * np.sin(sim.t), rtol=0, atol=1e-15)
+    const = simulate(robot, K, t_final=0.5, reference=lambda t: np.array([0.1, 0.2, 0.3]), method="LSODA")
+    assert const.theta_ref.shape == (const.t.size, 3)
+    const.to_arrays()
+    with pytest.raises(SimulationError, match=r"reference: expected reference\(t\) to give 3"):
+        simulate(robot, K, t_final=0.5, reference=lambda t: np.array([0.1, 0.2]), method="LSODA")
+
+
+def test_the_last_row_uses_the_noise_its_torque_was_computed_with(robot):
+    """Noise drawn beyond t_final switches at t_final: the last row (the end of the last
+    hold period) reports the value that acted, as its torque does."""
+    D = np.diag([8.0, 0.4, 0.2])
+    noise = band_limited_noise(2.0, seed=3)
+    sim = simulate(robot, ([], [], [], D), t_final=1.5, noise=noise, method="LSODA")
+    tau = (D @ (sim.theta_ref - sim.theta - sim.noise).T).T
+    np.testing.assert_allclose(sim.tau, tau, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(sim.noise[-1], noise(1.45))

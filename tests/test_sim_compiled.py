@@ -183,7 +183,8 @@ def test_compiled_bad_arguments_name_the_argument(numba, arm):
         simulate(arm, K, t_final=0.1, method="compiled", jacobian="mechanical")
     with pytest.raises(SimulationError, match="does not expose dynamics_data"):
         simulate(LinearArm(), K, t_final=0.1, method="compiled")
-    with pytest.raises(SimulationError, match="reference has 2 joints"):
+    # a reference of the wrong size is refused by every method, before one is chosen
+    with pytest.raises(SimulationError, match=r"reference: expected reference\(t\) to give 3 finite values"):
         simulate(arm, K, t_final=0.1, method="compiled", reference=SinusoidalReference((0.0, 0.0)))
 
 

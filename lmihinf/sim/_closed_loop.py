@@ -83,7 +83,7 @@ import numpy as np
 
 from . import _compiled_setup
 from ._integrators import SOLVE_IVP_METHODS, CompiledIntegrator, SolveIvpIntegrator
-from ._loop import Scenario, SimulationError
+from ._loop import Scenario, SimulationError, reference_values
 from .._progress import Progress
 from ._scenario import paper_reference
 
@@ -138,6 +138,8 @@ class SimulationResult:
         return self.theta_ref - self.theta
 
     def _window(self, t_from):
+        if not self.t.size:
+            raise ValueError("the simulation has no output rows (it diverged before its first output time)")
         mask = self.t >= t_from
         if not np.any(mask):
             raise ValueError(f"t_from: no output time >= {t_from} (last time {self.t[-1]:g})")
@@ -145,7 +147,7 @@ class SimulationResult:
 
     def rms_error(self, t_from=None):
         """Per-joint RMS tracking error over ``t >= t_from`` (default: the second half)."""
-        t_from = self.t[-1] / 2 if t_from is None else t_from
+        t_from = self.t[-1] / 2 if (t_from is None and self.t.size) else (t_from or 0.0)
         e = self.error[self._window(t_from)]
         return np.sqrt(np.mean(e ** 2, axis=0))
 
@@ -165,7 +167,7 @@ class SimulationResult:
 
     def rms_torque(self, t_from=None):
         """Per-joint RMS torque over ``t >= t_from`` (default: the second half)."""
-        t_from = self.t[-1] / 2 if t_from is None else t_from
+        t_from = self.t[-1] / 2 if (t_from is None and self.t.size) else (t_from or 0.0)
         return np.sqrt(np.mean(self.tau[self._window(t_from)] ** 2, axis=0))
 
     def to_arrays(self):
@@ -206,13 +208,16 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         ``n_joints`` inputs (``y = theta_d - theta - n``) and outputs (``tau``), connected
         as ``tau = +K y``. ``dt = 0``: continuous, integrated with the robot. ``dt > 0``:
         discrete, updated at ``t_k = k dt`` and its output held between samples. Its
-        initial state is zero.
+        initial state is zero. The output row at ``t_final`` ends the last hold period: no
+        sample is taken there, and its torque and noise are those of the period before.
     t_final : float
         Horizon (s).
     x0 : (2 ndof,) array_like, optional
         Initial robot state; default :func:`paper_initial_state` for the robot's modes.
     reference : callable
-        ``reference(t) -> (n_joints,)`` desired joint angles (rad); default the paper's.
+        ``reference(t) -> (n_joints,)`` desired joint angles (rad) at a time ``t`` (s);
+        default the paper's. A reference that also takes an array of N times and returns
+        (n_joints, N) is evaluated in one call where the output grid is filled.
         The "compiled" method runs only a :class:`SinusoidalReference` or
         :func:`paper_reference` (anything else: "auto" uses LSODA).
     noise : BandLimitedNoise or None
@@ -272,6 +277,8 @@ def simulate(robot, controller, *, t_final=100.0, x0=None, reference=paper_refer
         max_step = np.inf
     if not max_step > 0:
         raise SimulationError(f"max_step: expected a number > 0, found {max_step!r}")
+    if not (isinstance(rtol, (int, float, np.floating, np.integer)) and np.isfinite(rtol) and rtol > 0):
+        raise SimulationError(f"rtol: expected a finite number > 0, found {rtol!r}")
     rate_atol = _rate_atol(atol if rate_atol is None else rate_atol, scenario.x0.size // 2)
     traj = integrator.run(scenario, rtol=rtol, atol=atol, rate_atol=rate_atol, max_step=max_step, progress=progress)
     n_done = traj.X.shape[0]
@@ -308,8 +315,12 @@ def _result(sc, traj, stats):
     nj, ndof = sc.n_joints, sc.x0.size // 2
     n_done = traj.X.shape[0]
     t = sc.t_grid[:n_done]
-    ref = sc.reference(t).T if n_done else np.zeros((0, nj))
+    ref = reference_values(sc.reference, t, nj).T if n_done else np.zeros((0, nj))
     nz = sc.noise(t).T if (sc.noise is not None and n_done) else np.zeros((n_done, nj))
+    if n_done and sc.noise is not None and t[-1] >= sc.bounds[-2]:
+        # the last row belongs to the last segment even at t_final, a segment end where the
+        # noise may switch: its noise is the one its torque was computed with
+        nz[-1] = sc.seg_noise[-1]
     X = traj.X
     return SimulationResult(t=t, theta=X[:, :nj], q=X[:, nj:ndof], dtheta=X[:, ndof:ndof + nj],
                             dq=X[:, ndof + nj:], theta_ref=ref, noise=nz, tau=traj.tau, diverged=traj.diverged,

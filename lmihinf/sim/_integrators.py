@@ -22,7 +22,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import _compiled_setup
-from ._loop import SimulationError
+from ._loop import SimulationError, reference_values
 
 __all__ = ["Integrator", "Trajectory", "CompiledIntegrator", "SolveIvpIntegrator", "SOLVE_IVP_METHODS"]
 
@@ -168,6 +168,12 @@ class SolveIvpIntegrator:
         atol_z = atol
         if np.any(np.asarray(rate_atol) != atol):
             atol_z = absolute_tolerances(sc, atol, rate_atol)
+        def leaves(t, z):
+            """Zero where the robot state reaches the bounded region's edge (a terminal event:
+            a blow-up inside a segment stops the solver at once)."""
+            return sc.max_state - np.max(np.abs(z[:nr]), initial=0.0)
+
+        leaves.terminal, leaves.direction = True, -1.0
         for k, (a, b) in enumerate(zip(sc.bounds[:-1], sc.bounds[1:])):
             n_now = sc.seg_noise[k]
             if continuous:
@@ -206,23 +212,25 @@ class SolveIvpIntegrator:
             t_eval = t_pts if (t_pts.size and abs(t_pts[-1] - b) <= 1e-12 * max(1.0, b)) else np.append(t_pts, b)
             t_eval = np.clip(t_eval, a, b)
             sol = solve_ivp(rhs, (a, b), s, method=self.name, t_eval=t_eval, jac=jac, rtol=rtol, atol=atol_z,
-                            max_step=max_step)
+                            max_step=max_step, events=leaves)
             counts["nlu"] += sol.nlu
             counts["segments"] += 1
             counts["nfev"] += sol.nfev
             counts["njev"] += sol.njev
             inside = np.all(np.isfinite(sol.y), axis=0) & (np.max(np.abs(sol.y[:nr]), axis=0, initial=0.0)
                                                            <= sc.max_state)
-            # the state left the bounded region (the solver may also have given up on the
-            # blow-up): stop, keep the points computed before
-            diverged = not np.all(inside)
+            inside[sol.t <= a] = True   # the segment's start: the state already reached (or x0)
+            # the state left the bounded region (the event, inside a segment, or the solver
+            # gave up on the blow-up): stop, keep the points computed before
+            diverged = sol.status == 1 or not np.all(inside)
             if not diverged and (sol.status < 0 or sol.y.shape[1] != t_eval.size):
                 raise SimulationError(f"the integrator ({self.name}) failed on [{a:g}, {b:g}] s: {sol.message}")
-            n_rows = min(t_pts.size, int(np.argmin(inside))) if diverged else t_pts.size
+            n_ok = int(np.argmin(inside)) if not np.all(inside) else sol.y.shape[1]
+            n_rows = min(t_pts.size, n_ok) if diverged else t_pts.size
             Z = sol.y[:, :n_rows].T
             X_out[j0:j0 + n_rows] = Z[:, :nr]
             if continuous:
-                E = reference(t_pts[:n_rows]).T - Z[:, :nj] - n_now
+                E = reference_values(reference, t_pts[:n_rows], nj).T - Z[:, :nj] - n_now
                 tau_out[j0:j0 + n_rows] = Z[:, nr:] @ Ck.T + E @ Dk.T
             else:
                 tau_out[j0:j0 + n_rows] = tau_held

@@ -21,7 +21,7 @@ import numpy as np
 from .._errors import LmihinfError
 from ._scenario import paper_initial_state, paper_reference
 
-__all__ = ["Scenario", "SimulationError"]
+__all__ = ["Scenario", "SimulationError", "reference_values"]
 
 #: Longest segment (s): the divergence check runs at segment ends (cheaper than a solver
 #: event at every step).
@@ -38,7 +38,13 @@ def _controller_data(controller, n_joints):
         if len(controller) not in (4, 5):
             raise SimulationError("controller: expected a control.StateSpace or an (A, B, C, D[, dt]) tuple")
         Ak, Bk, Ck, Dk = (np.atleast_2d(np.asarray(M, float)) for M in controller[:4])
-        dt = float(controller[4]) if len(controller) == 5 and controller[4] else 0.0
+        if Ak.size == 0:   # a static gain: no states, whatever the empty arrays' shapes
+            Ak, Bk, Ck = np.zeros((0, 0)), np.zeros((0, Dk.shape[1])), np.zeros((Dk.shape[0], 0))
+        dt = controller[4] if len(controller) == 5 and controller[4] is not None else 0.0
+        try:
+            dt = float(dt)
+        except (TypeError, ValueError):
+            raise SimulationError(f"controller: the sample time dt must be a number >= 0, found {dt!r}") from None
     else:
         try:
             Ak, Bk, Ck, Dk = (np.asarray(M, float) for M in (controller.A, controller.B, controller.C, controller.D))
@@ -48,6 +54,12 @@ def _controller_data(controller, n_joints):
                 f"{type(controller).__name__}") from None
         dt = controller.dt
         dt = 0.0 if dt in (None, 0, False) else (1.0 if dt is True else float(dt))
+    if not (math.isfinite(dt) and dt >= 0):
+        raise SimulationError(f"controller: the sample time dt must be a finite number >= 0 (0: continuous), "
+                              f"found {dt!r}")
+    for name, M in (("A", Ak), ("B", Bk), ("C", Ck), ("D", Dk)):
+        if not np.all(np.isfinite(M)):
+            raise SimulationError(f"controller: {name} has non-finite entries")
     nk = Ak.shape[0]
     if Ak.shape != (nk, nk) or Bk.shape != (nk, n_joints) or Ck.shape != (n_joints, nk) \
             or Dk.shape != (n_joints, n_joints):
@@ -55,6 +67,31 @@ def _controller_data(controller, n_joints):
             f"controller: expected {n_joints} inputs and {n_joints} outputs with a square A; found "
             f"A {Ak.shape}, B {Bk.shape}, C {Ck.shape}, D {Dk.shape}")
     return Ak.copy(), Bk.copy(), Ck.copy(), Dk.copy(), dt
+
+
+def reference_values(reference, t, n_joints):
+    """``reference`` at the times ``t`` (N,): an (n_joints, N) array, from one vectorized
+    call when the reference supports it, else one call per time (the documented contract
+    is ``reference(t) -> (n_joints,)`` for a scalar ``t``)."""
+    t = np.asarray(t, float)
+    try:
+        vals = np.asarray(reference(t), float)
+    except Exception:  # noqa: BLE001 - a scalar-only reference: evaluated point by point below
+        vals = None
+    if vals is None or vals.shape != (n_joints, t.size):
+        vals = np.array([_reference_at(reference, ti, n_joints) for ti in t], float).reshape(t.size, n_joints).T
+    return vals
+
+
+def _reference_at(reference, t, n_joints):
+    try:
+        v = np.asarray(reference(float(t)), float)
+    except Exception as exc:  # noqa: BLE001 - the user's callable: its error, named
+        raise SimulationError(f"reference: calling it at t = {t:g} failed: {type(exc).__name__}: {exc}") from exc
+    if v.shape != (n_joints,) or not np.all(np.isfinite(v)):
+        raise SimulationError(f"reference: expected reference(t) to give {n_joints} finite values, found "
+                              f"{v!r} at t = {t:g}")
+    return v
 
 
 def _boundaries(t_final, *periods):
@@ -138,8 +175,16 @@ class Scenario:
         x0 = paper_initial_state(nm) if x0 is None else np.asarray(x0, float).ravel()
         if x0.shape != (nr,):
             raise SimulationError(f"x0: expected shape ({nr},) for {nj} joints and {nm} modes, found {x0.shape}")
-        if noise is not None and noise.values.shape[1] != nj:
-            raise SimulationError(f"noise: expected {nj} channels, found {noise.values.shape[1]}")
+        if not np.all(np.isfinite(x0)):
+            raise SimulationError(f"x0: expected finite values, found {x0!r}")
+        if not (np.isfinite(max_state) and max_state > 0):
+            raise SimulationError(f"max_state: expected a finite number > 0, found {max_state!r}")
+        if noise is not None:
+            if noise.values.ndim != 2 or noise.values.shape[1] != nj:
+                raise SimulationError(f"noise: expected {nj} channels, found values of shape {noise.values.shape}")
+            if not (np.isfinite(noise.sample_time) and noise.sample_time > 0) or not np.all(np.isfinite(noise.values)):
+                raise SimulationError("noise: expected a finite sample_time > 0 and finite values")
+        _reference_at(reference, 0.0, nj)
         n_sample = noise.sample_time if noise is not None else None
         bounds = _boundaries(t_final, n_sample, kdt if kdt > 0 else None, MAX_SEGMENT)
         n_out = int(math.floor(t_final / dt_out + 1e-9)) + 1

@@ -148,6 +148,14 @@ class BandLimitedNoise:
     values: np.ndarray
     power: float
 
+    def __post_init__(self):
+        values = np.asarray(self.values, float)
+        if not (np.isfinite(self.sample_time) and self.sample_time > 0):
+            raise ValueError(f"sample_time: expected a finite number > 0, found {self.sample_time!r}")
+        if values.ndim != 2 or values.shape[0] == 0 or not np.all(np.isfinite(values)):
+            raise ValueError(f"values: expected a non-empty (N, n_channels) array of finite numbers, found shape "
+                             f"{values.shape}")
+
     def index(self, t):
         """Index of the value held at time t (t >= 0)."""
         k = int(math.floor(t / self.sample_time + 1e-9))
