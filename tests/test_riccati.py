@@ -472,3 +472,35 @@ def test_certificates_solve_the_textbook_riccati_equations_in_the_users_coordina
     assert np.linalg.norm(resY) <= 1e-9 * np.linalg.norm(termsY)
     assert np.linalg.eigvalsh((X + X.T) / 2).min() >= -1e-9 * np.linalg.norm(X)
     assert np.linalg.eigvalsh((Y + Y.T) / 2).min() >= -1e-9 * np.linalg.norm(Y)
+
+
+def test_discrete_badly_scaled_realization_gives_the_same_optimum():
+    """The bilinear map's choice is made on A balanced by an exact diagonal similarity:
+    diag(1, 1e3, 1e-3, 1) had made both maps look singular (AssumptionError) for a plant
+    with no pole within 0.17 of z = -+1 (an independent review, 2026-12-18)."""
+    from lmihinf import GeneralizedPlant
+    from lmihinf.examples import random_plant
+
+    P = random_plant(4, 3, 2, 3, 2, rng=19, d11=True, d22=True, dt=0.05)
+    assert np.min(np.abs(np.abs(np.linalg.eigvals(P.A)) - 1.0)) > 0.1
+    ref = lmihinf.hinfsyn(P, method="riccati")
+    for sc in (1e2, 1e3, 1e4):
+        T = np.diag([1.0, sc, 1.0 / sc, 1.0])
+        Ti = np.diag(1.0 / np.diag(T))
+        P2 = GeneralizedPlant(T @ P.A @ Ti, T @ P.B1, T @ P.B2, P.C1 @ Ti, P.C2 @ Ti, P.D11, P.D12, P.D21, P.D22,
+                              dt=0.05)
+        res = lmihinf.hinfsyn(P2, method="riccati")
+        np.testing.assert_allclose(res.gamma_opt, ref.gamma_opt, rtol=1e-9)
+        assert res.verification.passed
+
+
+def test_a_gamma_the_formulas_cannot_represent_is_a_dimension_error():
+    P = ex.EXAMPLES["sb10fd"].plant()
+    for g in (1e160, 1e-160):
+        with pytest.raises(DimensionError, match="gamma: expected a number > 0 within about"):
+            lmihinf.hinfsyn(P, method="riccati", gamma=g)
+    for g in (float("nan"), 0.0, -1.0):
+        with pytest.raises(DimensionError, match="gamma"):
+            synthesize(P, gamma=g)
+    res = lmihinf.hinfsyn(P, method="riccati", gamma=1e150)   # still represented: any stabilizing design
+    assert res.verification.passed and res.gamma < 1e150

@@ -7,6 +7,7 @@ independent computations.
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 
@@ -14,6 +15,7 @@ import control
 import numpy as np
 
 from .. import _stats
+from .._balance import balance_exact
 from .._errors import (AssumptionError, DimensionError, InfeasibleError, NumericalWarning,
                        VerificationError)
 from .._result import HinfResult, verify_controller
@@ -117,6 +119,8 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     t_start = time.perf_counter()
     times = {}
     N, bilinear, scale, Pc = _prepared(P, settings, times)
+    if gamma is not None:
+        _check_gamma(gamma, scale)
 
     given = None
     with _stats.timed(times, "gamma_search"):
@@ -153,6 +157,19 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
 
 
 _COORDINATES = ("Schur", "balanced")
+
+
+def _check_gamma(gamma, scale):
+    """A requested gamma the formulas can represent: ``gamma^2`` (which they form) a normal,
+    finite float on the plant's scale (1e160 had overflowed into a bare ValueError)."""
+    try:
+        g = float(gamma)
+    except (TypeError, ValueError):
+        raise DimensionError(f"gamma: expected a number > 0, found {gamma!r}") from None
+    r = g / scale if scale > 0 else g
+    if not (math.isfinite(g) and g > 0 and math.isfinite(r * r) and r * r >= np.finfo(float).tiny):
+        raise DimensionError(f"gamma: expected a number > 0 within about 1e+-150 of the plant's scale "
+                             f"({scale:.3g}), found {gamma!r}; gamma=None gives the optimum")
 
 
 def _design_feasibility(Nc, g_design, settings, ctx):
@@ -304,8 +321,12 @@ def _continuous_image(P, settings):
 
     def candidates(Q, F0):
         n = Q.nx
+        # conditioned on A balanced by an exact diagonal similarity: invertibility of
+        # A -+ I does not depend on the state units, and cond() of the user's realization
+        # did (diag(1, 1e3, 1e-3, 1) refused a plant with no pole within 0.17 of -+1)
+        Ab = balance_exact(Q.A)[0] if n else Q.A
         out = []
-        for kind, M in (("standard", Q.A + np.eye(n)), ("flipped", np.eye(n) - Q.A)):
+        for kind, M in (("standard", Ab + np.eye(n)), ("flipped", np.eye(n) - Ab)):
             out.append((1.0 / np.linalg.cond(M) if n else 1.0, kind, Q, F0))
         return sorted(out, key=lambda c: -c[0])
 
