@@ -409,8 +409,11 @@ def test_failed_synth_leaves_no_output_directory(tmp_path):
 
 _WARN_SCRIPT = """
 import sys, warnings
-import lmihinf, lmihinf.synthesis
+import lmihinf, lmihinf.synthesis, lmihinf._synth
 from lmihinf.cli import main
+# only the warning lines are compared: no progress line, which a design slower than
+# PROGRESS_DELAY draws (2.13 s on a loaded CI machine, 2026-12-18)
+lmihinf._synth.PROGRESS_DELAY = 1e6
 real = lmihinf.hinfsyn
 def noisy(*a, **k):
     warnings.warn("the solver was\\n  inaccurate", lmihinf.NumericalWarning, stacklevel=2)
