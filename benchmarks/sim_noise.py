@@ -34,17 +34,6 @@ import _runner  # noqa: E402  (first: it pins the BLAS threads before numpy load
 RESULTS = HERE / "results"
 
 
-class _Quiet:
-    """A progress object that shows nothing."""
-
-    enabled = False
-
-    def start(self, *a):
-        pass
-
-    update = elapsed = done = note = start
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--t-final", type=float, default=20.0)
@@ -56,14 +45,13 @@ def main(argv=None):
 
     robot_d, robot_s = manipulator_model(2), manipulator_model(4)
     K = design(None, method="lmi", robot=robot_d, crosscheck=False, robot_check=robot_s).result.K
-    simulate(robot_s, K, t_final=0.1, method="compiled", progress=_Quiet(), **SIM_TOLERANCES)  # load the kernels
+    simulate(robot_s, K, t_final=0.1, method="compiled", **SIM_TOLERANCES)  # load the kernels
     rows = []
     for label, power in (("paper", None), ("zero", 0.0)):
         kw = {} if power is None else dict(power=power)
         noise = band_limited_noise(args.t_final, seed=0, n_channels=3, **kw)
         t0 = time.perf_counter()
-        sim = simulate(robot_s, K, t_final=args.t_final, noise=noise, method="compiled", progress=_Quiet(),
-                       **SIM_TOLERANCES)
+        sim = simulate(robot_s, K, t_final=args.t_final, noise=noise, method="compiled", **SIM_TOLERANCES)
         st = sim.stats
         rows.append(dict(noise=label, wall=time.perf_counter() - t0, steps=int(st["steps"]),
                          rejected=int(st["rejected"]), nfev=int(st["nfev"]), segments=int(st["segments"])))

@@ -63,10 +63,9 @@ class Progress:
         if not self.enabled:
             return
         with self._lock:
-            now = time.perf_counter()
-            if now - self._last < self._min_interval and done < total:
+            now = self._due(force=done >= total)
+            if now is None:
                 return
-            self._last = now
             frac = 0.0 if total <= 0 else min(1.0, done / total)
             bar = "#" * int(20 * frac) + "-" * (20 - int(20 * frac))
             self._redraw(f"{self._label}: [{bar}] {done:.4g}/{total:.4g}{unit} ({now - self._t0:.1f} s)")
@@ -79,10 +78,9 @@ class Progress:
         if not self.enabled:
             return
         with self._lock:
-            now = time.perf_counter()
-            if now - self._last < self._min_interval:
+            now = self._due()
+            if now is None:
                 return
-            self._last = now
             clock = f"{now - self._t0:.1f} s"
             room = shutil.get_terminal_size((120, 24)).columns - 1 - len(self._label) - len(clock) - 4
             if len(detail) > room:
@@ -115,6 +113,15 @@ class Progress:
             self._finish_line()
             self.stream.write(message + "\n")
             self.stream.flush()
+
+    def _due(self, force=False):
+        """The time now when a redraw is due (``min_interval`` since the last, or ``force``),
+        else None."""
+        now = time.perf_counter()
+        if now - self._last < self._min_interval and not force:
+            return None
+        self._last = now
+        return now
 
     def _redraw(self, line, pad=0):
         """``line`` over the current one, blanking what a longer previous line leaves behind."""

@@ -138,8 +138,11 @@ class SimulationResult:
         return self.theta_ref - self.theta
 
     def _window(self, t_from):
+        """Rows with ``t >= t_from`` (None: the second half of the output times)."""
         if not self.t.size:
             raise ValueError("the simulation has no output rows (it diverged before its first output time)")
+        if t_from is None:
+            t_from = self.t[-1] / 2
         mask = self.t >= t_from
         if not np.any(mask):
             raise ValueError(f"t_from: no output time >= {t_from} (last time {self.t[-1]:g})")
@@ -147,7 +150,6 @@ class SimulationResult:
 
     def rms_error(self, t_from=None):
         """Per-joint RMS tracking error over ``t >= t_from`` (default: the second half)."""
-        t_from = self.t[-1] / 2 if (t_from is None and self.t.size) else (t_from or 0.0)
         e = self.error[self._window(t_from)]
         return np.sqrt(np.mean(e ** 2, axis=0))
 
@@ -167,7 +169,6 @@ class SimulationResult:
 
     def rms_torque(self, t_from=None):
         """Per-joint RMS torque over ``t >= t_from`` (default: the second half)."""
-        t_from = self.t[-1] / 2 if (t_from is None and self.t.size) else (t_from or 0.0)
         return np.sqrt(np.mean(self.tau[self._window(t_from)] ** 2, axis=0))
 
     def to_arrays(self):

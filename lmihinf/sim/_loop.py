@@ -179,11 +179,9 @@ class Scenario:
             raise SimulationError(f"x0: expected finite values, found {x0!r}")
         if not (np.isfinite(max_state) and max_state > 0):
             raise SimulationError(f"max_state: expected a finite number > 0, found {max_state!r}")
-        if noise is not None:
-            if noise.values.ndim != 2 or noise.values.shape[1] != nj:
-                raise SimulationError(f"noise: expected {nj} channels, found values of shape {noise.values.shape}")
-            if not (np.isfinite(noise.sample_time) and noise.sample_time > 0) or not np.all(np.isfinite(noise.values)):
-                raise SimulationError("noise: expected a finite sample_time > 0 and finite values")
+        # (a BandLimitedNoise has checked its own hold time and values)
+        if noise is not None and noise.values.shape[1] != nj:
+            raise SimulationError(f"noise: expected {nj} channels, found values of shape {noise.values.shape}")
         _reference_at(reference, 0.0, nj)
         n_sample = noise.sample_time if noise is not None else None
         bounds = _boundaries(t_final, n_sample, kdt if kdt > 0 else None, MAX_SEGMENT)
