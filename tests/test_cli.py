@@ -44,6 +44,14 @@ def cli(*argv, cwd=None):
                           timeout=600, cwd=cwd)
 
 
+def messages(stderr):
+    """stderr's lines without those of ``synth``'s progress line, which a design slower than
+    ``lmihinf._synth.PROGRESS_DELAY`` draws (2.0-2.1 s for a 3-state plant on the loaded
+    CI machine, its first imports included): the lines the user's messages are on."""
+    lines = stderr.replace("\r", "\n").strip().splitlines()
+    return [ln for ln in lines if ln.strip() and not ln.startswith(("designing (", "crosscheck ("))]
+
+
 def assert_user_error(proc, *needles):
     """Exit 2, exactly one line on stderr containing every needle, no traceback, nothing on stdout."""
     lines = proc.stderr.strip().splitlines()
@@ -396,7 +404,7 @@ def test_failed_synth_leaves_no_output_directory(tmp_path):
     out = tmp_path / "new" / "out"
     proc = cli("synth", path, "--method", "riccati", "--gamma", "1e-3", "--out", out)
     assert proc.returncode == 1
-    assert proc.stderr.strip().startswith("lmihinf: error: InfeasibleError:")
+    assert messages(proc.stderr)[0].startswith("lmihinf: error: InfeasibleError:")
     assert "Traceback" not in proc.stderr
     assert not (tmp_path / "new").exists()
     # an existing directory is kept (and left as it was)
@@ -409,11 +417,8 @@ def test_failed_synth_leaves_no_output_directory(tmp_path):
 
 _WARN_SCRIPT = """
 import sys, warnings
-import lmihinf, lmihinf.synthesis, lmihinf._synth
+import lmihinf, lmihinf.synthesis
 from lmihinf.cli import main
-# only the warning lines are compared: no progress line, which a design slower than
-# PROGRESS_DELAY draws (2.13 s on a loaded CI machine, 2026-12-18)
-lmihinf._synth.PROGRESS_DELAY = 1e6
 real = lmihinf.hinfsyn
 def noisy(*a, **k):
     warnings.warn("the solver was\\n  inaccurate", lmihinf.NumericalWarning, stacklevel=2)
@@ -429,7 +434,7 @@ def test_warnings_are_one_clean_line_each(tmp_path):
                            "--method", "riccati", "--out", str(tmp_path / "o")], capture_output=True, text=True,
                           timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stderr.strip().splitlines() == [
+    assert messages(proc.stderr) == [
         "lmihinf: warning: the solver was inaccurate",
         "lmihinf: warning (RuntimeWarning): invalid value encountered in something"]
 
