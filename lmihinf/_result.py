@@ -72,7 +72,15 @@ class Verification:
     def summary(self):
         """One line saying what was verified."""
         state = "PASSED" if self.passed else "FAILED"
-        return (f"verification {state}: closed loop {'stable' if self.stable else 'UNSTABLE'} "
+        if self.stable:
+            loop = "stable"
+        elif self.spectral_abscissa < 0:
+            # inside the boundary, but not by more than the stability test's margin (the
+            # round-off level of a high-gain loop, or stability_rtol): not shown unstable
+            loop = "NOT certified stable (an eigenvalue within the stability margin of the boundary)"
+        else:
+            loop = "UNSTABLE"
+        return (f"verification {state}: closed loop {loop} "
                 + (f"(spectral radius {1.0 + self.spectral_abscissa:.6g})" if self.dt
                    else f"(spectral abscissa {self.spectral_abscissa:.3e})")
                 + f", ||Tzw||_inf = {self.hinf_norm:.10g} "

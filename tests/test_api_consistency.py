@@ -82,3 +82,16 @@ def test_verification_summary_names_the_stability_measure_of_the_time_domain(dt)
         m = re.search(r"spectral abscissa ([0-9.eE+-]+)\)", line)
         assert m and "radius" not in line
         np.testing.assert_allclose(float(m.group(1)), np.max(ev.real), rtol=1e-3, atol=0)
+
+
+@pytest.mark.parametrize("measure, word", [(-0.164, "NOT certified stable"), (0.3, "UNSTABLE")])
+def test_verification_summary_does_not_call_an_uncertified_stable_loop_unstable(measure, word):
+    # an eigenvalue at Re -0.164 beside a 1e14-gain controller is inside the boundary but
+    # within the loop's round-off level: the verification fails, but the loop is not unstable
+    from lmihinf._result import Verification
+
+    v = Verification(stable=False, spectral_abscissa=measure, hinf_norm=float("inf"), omega_peak=float("nan"),
+                     gamma_bound=2.0, norm_ok=False)
+    line = v.summary()
+    assert word in line and "FAILED" in line
+    assert ("UNSTABLE" in line) == (measure > 0)

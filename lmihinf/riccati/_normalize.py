@@ -50,6 +50,11 @@ class NormalizedPlant:
     parrott : float
         The Parrott lower bound ``max(||[D1111, D1112]||, ||[D1111; D1121]||)`` on gamma
         (condition (i) of ZDG Theorem 17.1; Parrott's theorem, ZDG Sec. 2.11).
+    stretch : tuple of float
+        ``(||B2|| ||C1|| / ||A||, ||C2|| ||B1|| / ||A||)`` of the normalized data: how far
+        the division by D12's (D21's) singular values has stretched the X_inf (Y_inf)
+        Hamiltonian; above :data:`lmihinf.riccati._pencil.STRETCH_LIMIT` that solution
+        comes from the extended pencil.
     """
 
     A: np.ndarray
@@ -64,6 +69,7 @@ class NormalizedPlant:
     Tu: np.ndarray
     Ty: np.ndarray
     parrott: float
+    stretch: tuple = (1.0, 1.0)
 
     @property
     def nx(self):
@@ -154,8 +160,10 @@ def normalize(P, settings, schur=True):
         parrott = max(parrott, norm2(D11n[:r, :]))
     if c > 0:
         parrott = max(parrott, norm2(D11n[:, :c]))
+    a = max(norm2(A), _TINY)
+    stretch = (norm2(B2n) * norm2(C1n) / a, norm2(C2n) * norm2(B1n) / a)
     return NormalizedPlant(A=A, B1=B1n, B2=B2n, C1=C1n, C2=C2n, D11=D11n, D22=D22n, S=S, Si=Si,
-                           Tu=Tu, Ty=Ty, parrott=float(parrott))
+                           Tu=Tu, Ty=Ty, parrott=float(parrott), stretch=tuple(map(float, stretch)))
 
 
 def _balanced(A, Bs, Cs):

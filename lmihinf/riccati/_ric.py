@@ -17,7 +17,9 @@ A controller with ||Tzw||_inf < gamma exists if and only if
     (iv)  rho(X_inf Y_inf) < gamma^2.
 
 ``Ric(H)`` is computed from the ordered real Schur form ``H U = U T`` with the n stable
-eigenvalues first: ``X = U21 U11^{-1}`` (Laub 1979, doi:10.1109/TAC.1979.1102178).
+eigenvalues first: ``X = U21 U11^{-1}`` (Laub 1979, doi:10.1109/TAC.1979.1102178); where
+the normalization has stretched the data (cheap control or sensing), from the stable
+deflating subspace of the extended pencil instead (:mod:`._pencil`).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from .._norms import norm1, norm2
 from .._small import eigh, eigvalsh
 from ._hamiltonian import j_hamiltonian
 from ._newton import newton_stabilizing
+from ._pencil import STRETCH_LIMIT, x_pencil
 
 __all__ = ["Feasibility", "feasibility", "gains", "solve_ham", "reexamine"]
 
@@ -343,22 +346,20 @@ def feasibility(N, gamma, settings):
         return Feasibility(gamma, False, "gamma <= Parrott lower bound from D11", margins=margins)
     g2 = gamma * gamma
     # X Riccati: H_inf is J_inf of the dual data, both formed without cancellation (._hamiltonian)
-    Hm, Habs = j_hamiltonian(A.T, C1.T, B1.T, B2.T, D11.T, g2)
-    X, why, info = solve_ham(Hm, settings, Habs)
+    X, why, info = _solve(N.stretch[0], (A.T, C1.T, B1.T, B2.T, D11.T), (A, B1, B2, C1, D11), g2, settings)
     schur = info.pop("_schur", None)
     margins["H"] = info
     if X is None:
-        return Feasibility(gamma, False, f"X_inf Hamiltonian H_inf: {why}", margins=margins)
+        return Feasibility(gamma, False, f"X_inf {_source(info, 'H_inf')}: {why}", margins=margins)
     bad, margins["X_min_eig_rel"] = _sign_test(X, info, schur, settings)
     if bad:
         return Feasibility(gamma, False, "X_inf not positive semidefinite", X=X, margins=margins)
     # Y Riccati (dual)
-    Jm, Jabs = j_hamiltonian(A, B1, C1, C2, D11, g2)
-    Y, why, info = solve_ham(Jm, settings, Jabs)
+    Y, why, info = _solve(N.stretch[1], (A, B1, C1, C2, D11), (A.T, C1.T, C2.T, B1.T, D11.T), g2, settings)
     schur = info.pop("_schur", None)
     margins["J"] = info
     if Y is None:
-        return Feasibility(gamma, False, f"Y_inf Hamiltonian J_inf: {why}", X=X, margins=margins)
+        return Feasibility(gamma, False, f"Y_inf {_source(info, 'J_inf')}: {why}", X=X, margins=margins)
     bad, margins["Y_min_eig_rel"] = _sign_test(Y, info, schur, settings)
     if bad:
         return Feasibility(gamma, False, "Y_inf not positive semidefinite", X=X, Y=Y, margins=margins)
@@ -370,6 +371,29 @@ def feasibility(N, gamma, settings):
     if not rho < g2:
         return Feasibility(gamma, False, "rho(X_inf Y_inf) >= gamma^2", X=X, Y=Y, margins=margins)
     return Feasibility(gamma, True, "feasible", X=X, Y=Y, margins=margins)
+
+
+def _solve(stretch, ham_data, pencil_data, g2, settings):
+    """X_inf (``ham_data`` for :func:`j_hamiltonian`) or Y_inf: from the Hamiltonian, or
+    from the extended pencil (:mod:`._pencil`, ``pencil_data``) when the normalization
+    stretched the data beyond ``STRETCH_LIMIT`` -- except where the Hamiltonian is block
+    triangular and its solution exactly 0 (:func:`_zero_solution`), which the pencil
+    would return as round-off of undecided sign (sp211's Y_inf through the pencil:
+    gamma_opt 7e-4 high, tests/test_riccati_pencil.py)."""
+    Ham, Habs = j_hamiltonian(*ham_data, g2)
+    if stretch <= STRETCH_LIMIT:
+        return solve_ham(Ham, settings, Habs)
+    n = Ham.shape[0] // 2
+    if n and not Ham[n:, :n].any():
+        out = _zero_solution(Ham, settings)
+        if out is not None:
+            return out
+    return x_pencil(*pencil_data, g2, settings)
+
+
+def _source(info, name):
+    """What the solution came from, for the failure messages."""
+    return "extended pencil" if info.get("pencil") else f"Hamiltonian {name}"
 
 
 def gains(N, feas):
