@@ -37,10 +37,12 @@ def _hp(P, gamma):
     return hp_feasible(dict(P.blocks, dt=0.0), gamma)
 
 
-@pytest.mark.parametrize("eps", [1e-7, 1e-5])
+@pytest.mark.parametrize("eps", [1e-3, 1e-4, 1e-5, 1e-7, 1e-9])
 def test_cheap_plant_gamma_opt_brackets_the_50_digit_optimum(eps):
+    # 1e-3: both solutions from the Hamiltonians; 1e-4: X_inf from the Hamiltonian (stretch
+    # 6e3), Y_inf from the pencil (3e4); below, both from the pencil
     P = _cheap(eps)
-    assert normalize(P, DEFAULT_SETTINGS).stretch[0] > STRETCH_LIMIT
+    assert (max(normalize(P, DEFAULT_SETTINGS).stretch) > STRETCH_LIMIT) == (eps < 1e-3)
     res = lmihinf.hinfsyn(P, method="riccati")
     g = res.gamma_opt
     # the 50-digit test: feasible just above gamma_opt, infeasible just below
