@@ -14,7 +14,7 @@ per gamma).
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["matrix_balance", "balance_exact", "exact_scaling", "scaled"]
+__all__ = ["matrix_balance", "balance_exact", "balance_io", "exact_scaling", "io_scaling", "scaled"]
 
 
 def matrix_balance(A, permute=False, separate=True, **kwargs):
@@ -62,3 +62,28 @@ def scaled(s, A, B=None, C=None):
     """``(A, B, C)`` under the diagonal similarity ``diag(s)`` (:func:`balance_exact`)."""
     return ((A * s[None, :]) / s[:, None], None if B is None else B / s[:, None],
             None if C is None else C * s[None, :])
+
+
+def io_scaling(A, Bs=(), Cs=()):
+    """Powers of 2 ``s`` balancing A together with its input and output maps.
+
+    xGEBAL on ``[[|A|, |B| 1], [1^T |C|, 0]]`` (``B``, ``C`` the horizontal and vertical
+    stacks of ``Bs`` and ``Cs``), the border's factor divided out: ``diag(s)^{-1} A diag(s)``
+    and ``diag(s)^{-1} B``, ``C diag(s)`` have rows and columns of comparable size. A alone
+    does not always undo a scaling of the states (a companion-form A is balanced in many
+    scalings; the input and output maps decide between them).
+    """
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = np.abs(A)
+    if len(Bs):
+        M[:n, n] = np.abs(np.hstack(Bs)).sum(axis=1)
+    if len(Cs):
+        M[n, :n] = np.abs(np.vstack(Cs)).sum(axis=0)
+    _, (sc, _) = matrix_balance(M, permute=False, separate=True)
+    return 2.0 ** np.round(np.log2(sc[:n] / sc[n]))
+
+
+def balance_io(A, B, C):
+    """``(A, B, C)`` under the exact diagonal similarity of :func:`io_scaling`."""
+    return scaled(io_scaling(A, (B,), (C,)), A, B, C)

@@ -579,16 +579,17 @@ def hinfnorm_data(A, B, C, D, dt=0.0, rtol=1e-10):
     """
     A, B, C, D = (np.asarray(M, float) for M in (A, B, C, D))
     n = A.shape[0]
-    if D.size == 0:
-        return 0.0, 0.0
     if n == 0:
-        return float(np.linalg.norm(D, 2)), 0.0
+        return (float(np.linalg.norm(D, 2)) if D.size else 0.0), 0.0
     T, Bs, Cs = _schur_realization(A, B, C)
     lam = _schur_eigs(T)
     stable, worst = _is_stable_eigs(lam, T, dt)  # margin relative to the balanced norm
     if not stable:
+        # inf whether or not the mode reaches the ports -- also with no input or output
         w = abs(np.angle(worst)) / dt if dt > 0 else abs(worst.imag)
         return np.inf, float(w)
+    if D.size == 0:
+        return 0.0, 0.0
     S = _Search(Response(A, B, C, D, lam=lam), dt)
     # Start set: 0, infinity (z = -1), and the frequency of every pole.
     if dt > 0:

@@ -10,10 +10,10 @@ check_assumptions  the standard H-infinity assumptions, one by one, in a report
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 
 from ._assumptions import AssumptionItem, AssumptionReport
 from ._assumptions import check_assumptions as _check_assumptions
+from ._h2 import h2norm_data
 from ._hinfnorm import hinfnorm_data, is_stable_data
 from .plant import as_statespace_data
 
@@ -78,7 +78,7 @@ def hinfnorm(sys, rtol=1e-10):
 
 
 def h2norm(sys):
-    r"""H2 norm of a stable system from its controllability Gramian.
+    r"""H2 norm of a stable system from its controllability Gramian, accurate for the data.
 
     Parameters
     ----------
@@ -93,6 +93,13 @@ def h2norm(sys):
         ``sqrt(trace(C P C^T + D D^T))`` with ``A P A^T - P + B B^T = 0``; ``inf`` if ``A``
         is not stable.
 
+    Notes
+    -----
+    The states are first balanced by an exact diagonal similarity (powers of 2, with B
+    and C), and the Gramian is refined with residuals and the trace computed in twice
+    the working precision (:mod:`lmihinf._h2`), so that the value does not depend on the
+    realization beyond the conditioning of the data itself.
+
     References
     ----------
     K. Zhou, J. C. Doyle and K. Glover, Robust and Optimal Control, Prentice Hall, 1996,
@@ -103,15 +110,7 @@ def h2norm(sys):
         return np.inf
     if not is_stable_data(A, dt)[0]:
         return np.inf
-    dd = float(np.sum(D * D)) if dt > 0 else 0.0
-    if A.shape[0] == 0:
-        return float(np.sqrt(dd))
-    if dt > 0:
-        P = sla.solve_discrete_lyapunov(A, B @ B.T)
-    else:
-        P = sla.solve_continuous_lyapunov(A, -B @ B.T)
-    val = float(np.trace(C @ P @ C.T)) + dd
-    return float(np.sqrt(max(val, 0.0)))
+    return h2norm_data(A, B, C, D, dt)
 
 
 def check_assumptions(P, nmeas=None, ncon=None, *, settings=None):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import schur as real_schur
 
-from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
+from .._balance import io_scaling
 
 from .._errors import AssumptionError
 from .._norms import norm2
@@ -122,7 +122,7 @@ def normalize(P, settings, schur=True):
         D12 without full column rank or D21 without full row rank (naming the matrix).
     """
     A, B1, B2, C1, C2, D11, D12, D21, D22 = (np.array(M, dtype=float) for M in P)
-    nx, nw, nu, nz, ny = P.nx, P.nw, P.nu, P.nz, P.ny
+    nw, nu, nz, ny = P.nw, P.nu, P.nz, P.ny
     # the same scale as lmihinf.check_assumptions: the largest D block
     scale = max([norm2(M) for M in (D11, D12, D21, D22)] + [_TINY])
     tol = settings.rank_rtol * scale
@@ -169,13 +169,7 @@ def normalize(P, settings, schur=True):
 def _balanced(A, Bs, Cs):
     """Diagonal scaling ``x = diag(s) x'`` (exact powers of 2) balancing A together with
     the input and output maps: ``(s, A', Bs', Cs')``."""
-    nx = A.shape[0]
-    M = np.zeros((nx + 1, nx + 1))
-    M[:nx, :nx] = np.abs(A)
-    M[:nx, nx] = np.abs(np.hstack(Bs)).sum(axis=1)
-    M[nx, :nx] = np.abs(np.vstack(Cs)).sum(axis=0)
-    _, (sc, _) = matrix_balance(M, permute=False, separate=True)
-    s = sc[:nx] / sc[nx]
+    s = io_scaling(A, Bs, Cs)
     return (s, A * (1.0 / s)[:, None] * s[None, :], tuple(B / s[:, None] for B in Bs),
             tuple(C * s[None, :] for C in Cs))
 
