@@ -64,7 +64,7 @@ def scaled(s, A, B=None, C=None):
             None if C is None else C * s[None, :])
 
 
-def io_scaling(A, Bs=(), Cs=()):
+def io_scaling(A, Bs=(), Cs=(), canonical=False):
     """Powers of 2 ``s`` balancing A together with its input and output maps.
 
     xGEBAL on ``[[|A|, |B| 1], [1^T |C|, 0]]`` (``B``, ``C`` the horizontal and vertical
@@ -72,6 +72,14 @@ def io_scaling(A, Bs=(), Cs=()):
     and ``diag(s)^{-1} B``, ``C diag(s)`` have rows and columns of comparable size. A alone
     does not always undo a scaling of the states (a companion-form A is balanced in many
     scalings; the input and output maps decide between them).
+
+    ``canonical``: xGEBAL stops within a factor of 2 of balance, where it stops depends
+    on where it started, so two realizations that differ by an exact scaling of the
+    states were balanced into different data (and an SDP solver succeeded on one and
+    not the other). With ``canonical`` the scaling is the minimizer of
+    ``||diag(d)^{-1} M diag(d)||_F`` itself (:func:`_osborne_newton`, unique up to a
+    common factor when the bordered matrix is irreducible), rounded to powers of 2:
+    exact rescalings of the states then give bit-identical balanced data.
     """
     n = A.shape[0]
     M = np.zeros((n + 1, n + 1))
@@ -81,7 +89,48 @@ def io_scaling(A, Bs=(), Cs=()):
     if len(Cs):
         M[n, :n] = np.abs(np.vstack(Cs)).sum(axis=0)
     _, (sc, _) = matrix_balance(M, permute=False, separate=True)
-    return 2.0 ** np.round(np.log2(sc[:n] / sc[n]))
+    x = np.log2(sc)
+    if canonical and n:
+        x = x + _osborne_newton(M * sc[None, :] / sc[:, None])
+    return 2.0 ** np.round(x[:n] - x[n])
+
+
+def _osborne_newton(M, tol=1e-12, max_iter=50):
+    """``y`` (log2) minimizing ``sum_ij (M_ij 2^(y_j - y_i))^2`` over the off-diagonal
+    entries, ``y[-1] = 0``: Newton's method on this convex function of ``y`` (its Hessian
+    a weighted graph Laplacian), from ``y = 0`` (M already balanced by xGEBAL, so the
+    exponentials stay moderate) with a backtracking line search."""
+    W = np.square(M)
+    np.fill_diagonal(W, 0.0)
+    m = W.shape[0]
+    ln2 = np.log(2.0)
+    y = np.zeros(m)
+
+    def terms(y):
+        return W * np.exp(2 * ln2 * (y[None, :] - y[:, None]))
+
+    E = terms(y)
+    f = E.sum()
+    if not f > 0:
+        return y
+    for _ in range(max_iter):
+        g = 2 * ln2 * (E.sum(axis=0) - E.sum(axis=1))
+        if np.abs(g).max() <= tol * f:
+            break
+        S = E + E.T
+        H = 4 * ln2 * ln2 * (np.diag(S.sum(axis=1)) - S)
+        step = np.zeros(m)
+        step[:-1] = np.linalg.lstsq(H[:-1, :-1], -g[:-1], rcond=None)[0]
+        t = 1.0
+        while t > 1e-8:
+            E_new = terms(y + t * step)
+            if E_new.sum() <= f:
+                break
+            t *= 0.5
+        else:
+            break
+        y, E, f = y + t * step, E_new, E_new.sum()
+    return y
 
 
 def balance_io(A, B, C):

@@ -114,6 +114,28 @@ def test_h2_only_matches_two_riccati_optimum():
     np.testing.assert_allclose(lmihinf.h2norm(h2_channel(P).lft(r.K)), h["value"], rtol=1e-12)
 
 
+def _rescaled(P, k):
+    """P with its states scaled by diag(1, 2^(k/2), 2^k): exact, the same transfer functions."""
+    s = 2.0 ** np.round(np.array([0, k / 2, k]))
+    return P.replace(A=P.A * s[None, :] / s[:, None], B1=P.B1 / s[:, None], B2=P.B2 / s[:, None],
+                     C1=P.C1 * s[None, :], C2=P.C2 * s[None, :])
+
+
+@pytest.mark.parametrize("k", [8, 20, 40])
+def test_mixed_design_does_not_depend_on_exact_state_scalings(k):
+    # the independent review of 2026-12-18: from k = 20 (h2) and 30 (mixed) the designs
+    # raised SolverError; xGEBAL balanced the rescaled data into different data, now the
+    # canonical balancing (lmihinf._balance.io_scaling) gives the same scaled problem
+    P = examples.scherer_gahinet_chilali_ex7_mixed()
+    for kw in (dict(h2=H2), dict(hinf=HINF, h2=H2)):
+        ref = mixed_syn(P, **kw).objectives
+        got = mixed_syn(_rescaled(P, k), **kw).objectives
+        for c in ("hinf", "h2"):
+            if c in kw:
+                np.testing.assert_allclose(got[c]["value"], ref[c]["value"], rtol=1e-9, atol=0)
+                np.testing.assert_allclose(got[c]["bound_opt"], ref[c]["bound_opt"], rtol=1e-9, atol=0)
+
+
 @pytest.mark.slow
 def test_mixed_tradeoff_monotone_and_bracketed():
     P = examples.scherer_gahinet_chilali_ex7_mixed()

@@ -584,12 +584,19 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
                 break
             stats["start_fallback"] = why
             start = _engine_start(P, spec, settings, stats, False)
-    sc, weights = start[:2] if start is not None else (initial_scaling(P.blocks, P.dt), None)
-    bs = sc.apply(P.blocks)
-    blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
-    vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, weights=weights)   # the optimum (an infimum)
-    stats["solves"].append(dict(phase="optimum", status=info.status, iterations=info.iterations,
-                                build=info.build_time, solve=info.solve_time))
+    # the optimum (an infimum); from the initial scaling, when its solve gives no point and
+    # no infeasibility certificate, once more with the states balanced by A alone: the
+    # balancing is not unique, and Clarabel ended 'solver_error' in one and 'optimal' in
+    # the other on exact rescalings of SGC97 Ex. 7 (tests/test_mixed.py)
+    for io in (True, False) if start is None else (None,):
+        sc, weights = start[:2] if start is not None else (initial_scaling(P.blocks, P.dt, io=io), None)
+        bs = sc.apply(P.blocks)
+        blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
+        vals, info = _sdp(bs, P.dt, spec, blocks, settings, sc, weights=weights)
+        stats["solves"].append(dict(phase="optimum", status=info.status, iterations=info.iterations,
+                                    build=info.build_time, solve=info.solve_time))
+        if vals is not None or info.infeasible:
+            break
     if vals is None or info.infeasible:
         what = [f"region {reg.name}" if reg is not None else None,
                 f"hinf_max={hinf_max:g}" if hinf_max is not None else None,
@@ -792,7 +799,10 @@ def _design(P, spec, sc, bs, blocks, opt, settings, stats, notes, t_start):
         if vals is None or info.status not in ("optimal", "optimal_inaccurate") or not vals["t"] > 0:
             notes.append(f"margin SDP at backoff {f * settings.lmi_backoff:.3g}: {info.status}"
                          + (f", margin t = {vals['t']:.2e}" if vals is not None else ""))
-            last = SolverError(f"the mixed-synthesis margin SDP ended {info.status!r}", status=info.status)
+            why = (f"found no interior point (status {info.status!r}, margin t = {vals['t']:.2e} <= 0)"
+                   if vals is not None and info.status in ("optimal", "optimal_inaccurate") else
+                   f"ended {info.status!r}")
+            last = SolverError(f"the mixed-synthesis margin SDP {why}", status=info.status)
             continue
         bounds = dict(bounds_opt, hinf=np.sqrt(vals["g"]) / gf if spec["hinf"] is not None else np.inf,
                       h2=np.sqrt(vals["trQ"] * sc.alpha) / gf)

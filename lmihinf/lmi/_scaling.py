@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._balance import matrix_balance  # scipy's, minus a spurious cast warning
+from .._balance import io_scaling
 
 __all__ = ["Scaling", "initial_scaling", "certificate_scaling", "modal_scaling", "pow2"]
 
@@ -110,13 +110,18 @@ class Scaling:
         return T.T @ M @ T / c
 
 
-def _balance_state(A):
-    """Diagonal ``t`` (powers of 2) balancing A (LAPACK ``gebal`` without permutation)."""
-    _, (t, _) = matrix_balance(A, permute=False, separate=True)
-    return np.asarray(t, float)
+def _balance_state(blocks, io=True):
+    """Diagonal ``t`` (powers of 2) balancing A together with ``[B1, B2]`` and ``[C1; C2]``
+    (:func:`lmihinf._balance.io_scaling`), or A alone (``io=False``). A alone did not
+    undo an exact rescaling of the states of SGC97's example 7 (a factor 2^30 left: the
+    mixed and H-infinity designs failed from there; tests/test_mixed.py), the input and
+    output maps decide it."""
+    if io:
+        return io_scaling(blocks["A"], (blocks["B1"], blocks["B2"]), (blocks["C1"], blocks["C2"]), canonical=True)
+    return io_scaling(blocks["A"])
 
 
-def initial_scaling(blocks, dt):
+def initial_scaling(blocks, dt, io=True):
     """Balancing, input/output and exogenous normalization before the first solve.
 
     Parameters
@@ -125,10 +130,12 @@ def initial_scaling(blocks, dt):
         Plant blocks A, B1, ..., D22.
     dt : float
         0 for continuous time (frequency scaling allowed), > 0 for discrete time.
+    io : bool
+        The states balanced with the input and output maps (default), or by A alone.
     """
     A = blocks["A"]
     n = A.shape[0]
-    t = _balance_state(A) if n else np.ones(0)
+    t = _balance_state(blocks, io) if n else np.ones(0)
     T = np.diag(t)
     A1 = A * (t[None, :] / t[:, None])
     alpha = 1.0
