@@ -447,3 +447,17 @@ def test_h2_discrete_below_a_two_dare_controller():
     h = mixed_syn(P, h2=(None, None)).objectives["h2"]
     assert h["bound_opt"] <= nu_lqg * (1 + 1e-6)
     assert h["value"] <= h["bound"] * (1 + 1e-7) and h["value"] >= h["bound_opt"] * (1 - 1e-6)
+
+
+def test_discrete_state_feedback_in_a_disk_accepts_an_inaccurate_interior_point():
+    # the margin SDP of this plant ends 'optimal_inaccurate' (review, 2026-12-18): a point
+    # with Y > 0 is an interior point all the same, and the gain is verified on its own
+    P = examples.random_plant(4, 2, 1, 2, 1, rng=5, dt=0.1)
+    reg = R.Disk(0.1, 0.5)
+    r = lmihinf.hinfsyn_state_feedback(P, region=reg)
+    F = np.asarray(r.K.D)
+    lam = np.linalg.eigvals(P.A + P.B2 @ F)
+    assert np.all(np.abs(lam - 0.1) < 0.5)
+    cl = (P.A + P.B2 @ F, P.B1, P.C1 + P.D12 @ F, P.D11, 0.1)
+    np.testing.assert_allclose(lmihinf.hinfnorm(cl)[0], r.gamma, rtol=1e-9, atol=0)
+    assert r.gamma <= r.gamma_design * (1 + 1e-9)

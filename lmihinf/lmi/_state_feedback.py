@@ -167,7 +167,10 @@ def hinfsyn_state_feedback(P, gamma=None, settings=DEFAULT_SETTINGS, *, region=N
         _, Yd, Wd, info = _solve(bs, P.dt, settings, gamma=gd * sc.gamma_factor, rho=rho, region_blocks=blocks)
         stats["solves"].append(dict(phase="margin", status=info.status, iterations=info.iterations,
                                     build=info.build_time, solve=info.solve_time, gamma=gd))
-        if not info.ok or Yd is None or not min_eig(Yd) > 0:
+        # an interior point only: the gain is verified independently below, so an
+        # 'optimal_inaccurate' point with Y > 0 is tried (a discrete design in a disk
+        # raised SolverError on one, which msfsyn designed; tests/test_mixed.py)
+        if info.status not in ("optimal", "optimal_inaccurate") or Yd is None or not min_eig(Yd) > 0:
             last = SolverError(f"the state-feedback margin SDP at gamma={gd:.10g} ended {info.status!r}",
                                status=info.status)
             notes.append(f"margin SDP failed at gamma {gd:.10g} ({info.status})")
