@@ -46,7 +46,7 @@ import scipy.linalg as sla
 from ._balance import balance_exact
 from ._norms import norm2
 
-__all__ = ["Response"]
+__all__ = ["Response", "circle_lo"]
 
 _EPS = np.finfo(float).eps
 _SPLIT = 134217729.0  # 2^27 + 1 (Dekker's splitting constant for binary64)
@@ -170,6 +170,20 @@ def _sigma_max(G):
     return out
 
 
+def circle_lo(z):
+    """The low-order parts ``z_lo`` that put ``z + z_lo`` on the unit circle to twice the
+    working precision: ``exp(1j w)`` in double is off the circle by up to an ulp, which
+    next to a pole at ``1 - 1e-10`` moves ``G`` by 1e-6 relative (a rotation block:
+    ``hinfnorm`` 2.9e-7 high, independent review 2026-12-18; tests/test_hinfnorm_discrete_circle.py).
+    ``|z|^2`` is formed error-free, ``delta = 1 - |z|^2`` and ``z_lo = z delta / 2``."""
+    z = np.asarray(z, complex)
+    p1, e1 = _two_prod(z.real, z.real)
+    p2, e2 = _two_prod(z.imag, z.imag)
+    s, e3 = _two_sum(p1, p2)
+    delta = (1.0 - s) - (e1 + e2 + e3)
+    return z * (0.5 * delta)
+
+
 class Response:
     """Frequency response of ``(A, B, C, D)`` at complex points ``p``.
 
@@ -207,8 +221,9 @@ class Response:
             self._modal = None
 
     # -- exact ------------------------------------------------------------------------
-    def _solve_many(self, P):
-        """``x_hi + x_lo = (p I - A)^{-1} B`` at each point of ``P``, refined with
+    def _solve_many(self, P, lo=None):
+        """``x_hi + x_lo = (p I - A)^{-1} B`` at each point ``p = P + lo`` (``lo``: an
+        optional low-order part of the points, see :func:`circle_lo`), refined with
         twice-precision residuals; shapes (k, n, m). All points in one batched solve per
         refinement step; each point stops on its own test (the same as for a single point).
 
@@ -231,6 +246,8 @@ class Response:
             P2, E2 = _two_prod(-pi[act], np.concatenate([-xh.imag, xh.real], axis=2))
             R = _dot2(A, X, (B0[act], P1, P2), (E1, E2), self._Aslices)
             r = R[:, :, :m] + 1j * R[:, :, m:] - Ma @ xl
+            if lo is not None:   # the points' low parts: - lo x, its rounding of order eps^2
+                r = r - lo[act][:, None, None] * xh
             d = np.linalg.solve(Ma, r)
             xl = xl + d
             hr, lr = _two_sum(xh.real, xl.real)
@@ -247,7 +264,7 @@ class Response:
                 break
         return x_hi, x_lo
 
-    def _refined_many(self, P):
+    def _refined_many(self, P, lo=None):
         """``G(p)`` at the points ``P`` (k, finite) from the refined solve
         (:meth:`_solve_many`), ``C x + D`` in twice the precision: (k, q, m) complex.
 
@@ -255,13 +272,15 @@ class Response:
         C, D = self.C, self.D
         per = max(1, _BATCH_ELEMENTS // max(1, self.n * (self.n + 2 * D.shape[1])))
         if P.size > per:   # in chunks whose temporaries stay small
-            return np.concatenate([self._refined_many(P[i:i + per]) for i in range(0, P.size, per)])
+            return np.concatenate([self._refined_many(P[i:i + per], None if lo is None else lo[i:i + per])
+                                   for i in range(0, P.size, per)])
         try:
-            x_hi, x_lo = self._solve_many(P)
+            x_hi, x_lo = self._solve_many(P, lo)
         except np.linalg.LinAlgError:
             if P.size == 1:
                 return np.full((1,) + D.shape, np.inf, complex)
-            return np.concatenate([self._refined_many(P[i:i + 1]) for i in range(P.size)])
+            return np.concatenate([self._refined_many(P[i:i + 1], None if lo is None else lo[i:i + 1])
+                                   for i in range(P.size)])
         k, m = P.size, D.shape[1]
         X = np.concatenate([x_hi.real, x_hi.imag], axis=2)
         lo = C[None] @ np.concatenate([x_lo.real, x_lo.imag], axis=2)
@@ -269,7 +288,7 @@ class Response:
         Y = _dot2(C, X, (D0, lo), (), self._Cslices)
         return Y[:, :, :m] + 1j * Y[:, :, m:]
 
-    def exact_many(self, points, below=None, every=False):
+    def exact_many(self, points, below=None, every=False, lo=None):
         """The largest ``sigma_max`` over several points, exact, and where it is attained:
         values of which the largest is :meth:`exact`'s.
 
@@ -281,7 +300,8 @@ class Response:
         ``below``: a level; a point whose plain value plus its error bound is under it
         keeps its plain value too, so that a search that only asks which points reach a
         level refines those that might. ``every``: exact values at every point (a
-        search that interpolates them)."""
+        search that interpolates them). ``lo``: low-order parts of the points
+        (:func:`circle_lo`), taken into the error bounds and the refined solves."""
         points = np.asarray(points, complex).ravel()
         out = np.empty(points.size)
         if self.D.size == 0:
@@ -294,7 +314,8 @@ class Response:
             out[idx] = norm2(self.D)
             return out
         if idx.size:
-            G, ok, g, e = self.plain_many(points[idx])
+            lo = None if lo is None else np.asarray(lo, complex).ravel()
+            G, ok, g, e = self.plain_many(points[idx], None if lo is None else lo[idx])
             out[idx] = g
             bounded = np.isfinite(g) & np.isfinite(e)
             # the largest value is at least every bounded point's plain value minus its bound
@@ -305,10 +326,10 @@ class Response:
             low = ~ok & bounded & (g + e < floor)
             bad = idx[~(ok | low)]
             if bad.size:
-                out[bad] = _sigma_max(self._refined_many(points[bad]))
+                out[bad] = _sigma_max(self._refined_many(points[bad], None if lo is None else lo[bad]))
         return out
 
-    def plain_many(self, P):
+    def plain_many(self, P, lo=None):
         """``G(p)`` by one double-precision solve at each point of ``P`` (one batched call):
         ``(G, ok, sigma, bound)`` with ``G`` (k, q, m), ``sigma`` its largest singular
         values, ``bound`` their error bounds and ``ok`` where that is below
@@ -328,6 +349,8 @@ class Response:
             return np.zeros((k,) + D.shape, complex), np.zeros(k, bool), np.full(k, np.nan), np.full(k, np.inf)
         r = Bk - M @ x
         noise = _EPS * (np.abs(M) @ np.abs(x) + np.abs(B)[None])
+        if lo is not None:   # the points' low parts (circle_lo): p x is off by lo x
+            noise = noise + np.abs(lo)[:, None, None] * np.abs(x)
         d = np.linalg.solve(M, (np.abs(r) + noise).astype(complex))
         G = C[None] @ x + D[None]
         err = np.abs(C)[None] @ np.abs(d) + _EPS * (np.abs(C)[None] @ np.abs(x) + np.abs(D)[None])

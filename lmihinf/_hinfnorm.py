@@ -91,7 +91,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ._balance import balance_exact
-from ._freqresp import Response
+from ._freqresp import Response, circle_lo
 from ._norms import norm2
 from ._small import eigvalsh, solve
 
@@ -379,7 +379,8 @@ class _Search:
         if new.size:
             if known.any() and not every:
                 below = max(-np.inf if below is None else below, float(out[known].max()))
-            vals = self.resp.exact_many(_points(w[new], self.dt), below, every)
+            pts = _points(w[new], self.dt)
+            vals = self.resp.exact_many(pts, below, every, circle_lo(pts) if self.dt > 0 else None)
             out[new] = vals
             # exact: every value of an `every` batch, else the largest of the batch
             keep = new if every else new[[int(np.argmax(vals))]]
@@ -405,7 +406,7 @@ class _Search:
         out[exact] = norm2(self.resp.D)
         fin = np.flatnonzero(~exact)
         if fin.size:
-            _, ok, g, e = self.resp.plain_many(pts[fin])
+            _, ok, g, e = self.resp.plain_many(pts[fin], circle_lo(pts[fin]) if self.dt > 0 else None)
             out[fin] = np.where(ok, g, np.where(np.isfinite(g) & np.isfinite(e), g - e, -np.inf))
             exact[fin] = ok
         return out, exact
