@@ -461,3 +461,24 @@ def test_discrete_state_feedback_in_a_disk_accepts_an_inaccurate_interior_point(
     cl = (P.A + P.B2 @ F, P.B1, P.C1 + P.D12 @ F, P.D11, 0.1)
     np.testing.assert_allclose(lmihinf.hinfnorm(cl)[0], r.gamma, rtol=1e-9, atol=0)
     assert r.gamma <= r.gamma_design * (1 + 1e-9)
+
+
+def _fixed_mode_plant():
+    # the mode at -0.1 is uncontrollable from u: no controller moves it into Re s < -1
+    A = np.diag([-0.1, 1.0])
+    return lmihinf.GeneralizedPlant(A, np.array([[1.0], [1.0]]), np.array([[0.0], [1.0]]),
+                                    np.array([[1.0, 1.0], [0.0, 0.0]]), np.array([[1.0, 1.0]]), None,
+                                    np.array([[0.0], [1.0]]), np.array([[1.0]]), None)
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(h2=(None, None))])
+def test_fixed_mode_outside_the_region_is_infeasible_not_a_solver_error(kw):
+    # Clarabel ended 'solver_error' on these (review, 2026-12-18); the PBH test proves them
+    with pytest.raises(InfeasibleError, match=r"-0\.1.*uncontrollable from u.*outside region"):
+        mixed_syn(_fixed_mode_plant(), region=R.HalfPlane(1.0), **kw)
+
+
+def test_hinf_cap_below_the_optimum_with_an_h2_channel_is_infeasible():
+    P = examples.scherer_gahinet_chilali_ex7_mixed()
+    with pytest.raises(InfeasibleError, match="hinf_max=5"):
+        mixed_syn(P, hinf=HINF, h2=H2, hinf_max=5.0)

@@ -88,7 +88,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy import sparse
 
-from .._errors import DimensionError, InfeasibleError, NumericalWarning, SolverError, VerificationError
+from .._errors import DimensionError, InfeasibleError, LmihinfError, NumericalWarning, SolverError, VerificationError
 from .._result import HinfResult, Verification, verify_controller
 from .._settings import DEFAULT_SETTINGS, Settings
 from ..regions import as_region
@@ -605,6 +605,10 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
         what = ", ".join(w for w in what if w) or "no extra constraint"
         if info.infeasible:
             raise InfeasibleError(f"mixed synthesis is infeasible with {what} (SDP status {info.status!r})")
+        proof = _infeasibility_proof(P, spec, settings)
+        if proof is not None:
+            raise InfeasibleError(f"mixed synthesis is infeasible with {what}: {proof} (the SDP ended "
+                                  f"{info.status!r} without a certificate)")
         raise SolverError(f"the mixed-synthesis SDP with {what} returned no solution (status {info.status!r}; "
                           "the constraints may be infeasible)", status=info.status)
     # Re-scaled passes (the engine's certificate_scaling: diagonal state scaling from the
@@ -627,6 +631,48 @@ def mixed_syn(P, nmeas=None, ncon=None, *, hinf=None, h2=None, objective=(1.0, 1
     notes += [] if info.ok else [f"the optimum is an estimate: the SDP ended {info.status!r}"]
     blocks = reg.scaled(sc.alpha).blocks if reg is not None else ()
     return _design(P, spec, sc, bs, blocks, vals, settings, stats, notes, t_start)
+
+
+def _infeasibility_proof(P, spec, settings):
+    """Why no controller can meet the constraints, when the optimum SDP ended without a
+    point or a certificate (Clarabel's 'solver_error' on infeasible mixed problems whose
+    H-infinity-only or region-only versions it certifies; review of 2026-12-18), or None.
+
+    Two reasons: a mode of A that no controller moves (uncontrollable from u or
+    unobservable from y: a PBH rank test at the data's precision) outside the region (a
+    proof); an ``hinf_max`` below a certified lower bound on the channel's own optimum
+    (the LMI method's ``gamma_lower``, a dual point checked feasible: a proof) or below
+    its optimum ``gamma_opt`` (the test the H-infinity-only design applies).
+    """
+    reg = spec["region"]
+    A, B2, C2 = P.blocks["A"], P.blocks["B2"], P.blocks["C2"]
+    n = A.shape[0]
+    if reg is not None and n:
+        lam = np.linalg.eigvals(A)
+        scale = max(np.linalg.norm(A, 2), np.linalg.norm(B2, 2), np.linalg.norm(C2, 2), 1e-300)
+        tol = settings.rank_rtol * scale
+        for mu in lam[reg.value(lam) >= 0]:
+            for M, what in ((np.hstack([A - mu * np.eye(n), B2]), "uncontrollable from u"),
+                            (np.vstack([A - mu * np.eye(n), C2]), "unobservable from y")):
+                if np.linalg.svd(M, compute_uv=False)[-1] <= tol:
+                    return (f"the mode at {complex(mu):.6g} is {what} (a fixed mode) and lies outside "
+                            f"region {reg.name}")
+    cap = spec["hinf_max"]
+    if cap is not None and spec["hinf"] is not None:
+        from ._synthesize import synthesize
+
+        try:
+            res = synthesize(_subplant(P, *spec["hinf"]), settings=settings)
+        except LmihinfError:   # no proof from a failed design: the SolverError stands
+            return None
+        low = res.gamma_lower if res.gamma_lower is not None and np.isfinite(res.gamma_lower) else 0.0
+        if cap < low:
+            return (f"hinf_max={cap:g} is below the H-infinity channel's certified lower bound "
+                    f"{low:.10g} (a dual point of its elimination SDP)")
+        if cap < res.gamma_opt * (1.0 - 1e-6):   # the H-infinity-only design's own test, with room
+            return (f"hinf_max={cap:g} is below the H-infinity channel's optimum {res.gamma_opt:.10g} "
+                    "(the H-infinity-only design's test)")
+    return None
 
 
 def _engine_start(P, spec, settings, stats, riccati_start=True):
