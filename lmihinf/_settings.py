@@ -103,6 +103,8 @@ class Settings:
             v = getattr(self, f.name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not v >= 0 or v != v:
                 raise DimensionError(f"Settings.{f.name}: expected a number >= 0, found {v!r}")
+            if f.name in _POSITIVE and not v > 0:
+                raise DimensionError(f"Settings.{f.name}: expected a number > 0, found {v!r} ({_POSITIVE[f.name]})")
 
     def replace(self, **changes):
         """Return a copy with the given fields changed.
@@ -119,5 +121,14 @@ class Settings:
                                  f"expected some of {', '.join(names)}")
         return _replace(self, **changes)
 
+
+#: The fields 0 would break, and why (``lmi_backoff=0`` had been accepted and every
+#: design then failed on a negative margin that did not name it; review 2026-12-18).
+_POSITIVE = dict(
+    lmi_backoff="the controller is built strictly above gamma_opt: at gamma_opt itself the LMIs have no interior",
+    riccati_backoff="the central controller at gamma_opt itself does not exist (X_inf or Y_inf escapes to infinity)",
+    lmi_eps="the solver's tolerances", hinfnorm_rtol="the norm's relative accuracy",
+    lmi_max_iter="the solver's iteration limit", riccati_max_iter="the gamma-iteration's limit",
+    lmi_time_limit="the solver's time limit")
 
 DEFAULT_SETTINGS = Settings()

@@ -315,9 +315,15 @@ class GeneralizedPlant:
             if not isinstance(val, numbers.Integral) or isinstance(val, bool):
                 raise DimensionError(f"{argname}: expected an integer, found {val!r}")
             if not 1 <= val < total:
+                rest = "z" if argname == "nmeas" else "w"
+                if total < 2:   # "1 <= nmeas <= 0" said nothing (a SISO system, review 2026-12-18)
+                    raise DimensionError(
+                        f"{argname}: the system has {total} {what[:-1] if total == 1 else what}, so {argname} = {val} "
+                        f"leaves none for {rest}; a generalized plant needs at least 2 {what} "
+                        f"(the performance {rest} and the {'measured y' if rest == 'z' else 'control u'})")
                 raise DimensionError(
                     f"{argname}: expected 1 <= {argname} <= {total - 1} (the system has {total} {what}, "
-                    f"and at least one must remain for {'z' if argname == 'nmeas' else 'w'}), found {val}")
+                    f"and at least one must remain for {rest}), found {val}")
         nz, nw = p - nmeas, m - ncon
         if not isinstance(sys, (tuple, list, GeneralizedPlant)) and not names:
             in_labels = list(getattr(sys, "input_labels", []) or [])

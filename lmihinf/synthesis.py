@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import math
 import numbers
+
+import numpy as np
 
 from ._errors import DimensionError
 from ._settings import DEFAULT_SETTINGS, Settings
 from .plant import GeneralizedPlant
 
-__all__ = ["hinfsyn", "as_plant"]
+__all__ = ["hinfsyn", "as_plant", "check_gamma"]
 
 METHODS = ("lmi", "riccati")
 
@@ -83,6 +86,8 @@ def hinfsyn(P, nmeas=None, ncon=None, *, method="lmi", gamma=None, settings=None
     if gamma is not None and (isinstance(gamma, bool) or not isinstance(gamma, numbers.Real)
                               or not gamma > 0 or gamma == float("inf")):
         raise DimensionError(f"gamma: expected None or a finite number > 0, found {gamma!r}")
+    if gamma is not None:
+        check_gamma(gamma, max(P.scale(), np.finfo(float).tiny))
     if P.nx == 0:
         # a static plant: no Lyapunov matrix, and neither method's formulas apply
         raise DimensionError("A: synthesis needs at least one state, found a static plant (A is 0 x 0); "
@@ -100,3 +105,17 @@ def hinfsyn(P, nmeas=None, ncon=None, *, method="lmi", gamma=None, settings=None
     else:
         raise DimensionError(f"method: expected one of {METHODS}, found {method!r}")
     return synthesize(P, gamma=gamma, settings=settings, **options)
+
+
+def check_gamma(gamma, scale):
+    """A requested gamma both methods can represent: ``gamma^2`` (which they form) a normal,
+    finite float on the plant's scale (1e160 had overflowed the Riccati method into a bare
+    ValueError, 1e200 panicked Clarabel inside the LMI method)."""
+    try:
+        g = float(gamma)
+    except (TypeError, ValueError):
+        raise DimensionError(f"gamma: expected a number > 0, found {gamma!r}") from None
+    r = g / scale if scale > 0 else g
+    if not (math.isfinite(g) and g > 0 and math.isfinite(r * r) and r * r >= np.finfo(float).tiny):
+        raise DimensionError(f"gamma: expected a number > 0 within about 1e+-150 of the plant's scale "
+                             f"({scale:.3g}), found {gamma!r}; gamma=None gives the optimum")

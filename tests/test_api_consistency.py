@@ -95,3 +95,15 @@ def test_verification_summary_does_not_call_an_uncertified_stable_loop_unstable(
     line = v.summary()
     assert word in line and "FAILED" in line
     assert ("UNSTABLE" in line) == (measure > 0)
+
+
+def test_siso_system_partition_says_why_it_cannot_be_a_plant():
+    # "expected 1 <= nmeas <= 0" said nothing (review, 2026-12-18)
+    with pytest.raises(lmihinf.DimensionError, match="has 1 output, so nmeas = 1 leaves none for z"):
+        lmihinf.hinfsyn(control.tf([1.0], [1.0, 1.0]), 1, 1)
+
+
+@pytest.mark.parametrize("field", ["lmi_backoff", "riccati_backoff", "hinfnorm_rtol", "lmi_max_iter"])
+def test_settings_that_zero_would_break_are_refused_by_name(field):
+    with pytest.raises(lmihinf.DimensionError, match=rf"Settings\.{field}: expected a number > 0"):
+        lmihinf.DEFAULT_SETTINGS.replace(**{field: 0})

@@ -22,6 +22,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from .._balance import io_scaling
 from .._errors import VerificationError
 from .._result import HinfResult, verify_controller
 from ..plant import GeneralizedPlant
@@ -31,21 +32,29 @@ __all__ = ["bilinear_image", "via_bilinear_image"]
 
 
 def bilinear_image(P, settings):
-    """``(Pc, kind)``: the continuous image of the discrete plant P, or None.
+    """``(Pc, kind, s)``: the continuous image of the discrete plant P, or None.
 
     ``kind`` is ``"standard"`` (``A + I`` better conditioned) or ``"flipped"`` (the map
     composed with ``z -> -z``); None when both ``A + I`` and ``I - A`` are singular to
-    ``settings.rank_rtol``.
+    ``settings.rank_rtol``. ``s``: the image's states are ``diag(s)^{-1} x``.
     """
     n = P.nx
-    A = np.asarray(P.A, float)
+    # decided (and mapped) in the states balanced by an exact diagonal similarity, with B
+    # and C: cond(A + I) of the user's realization depends on the state units
+    # (sb10dd scaled by diag(1e-3 .. 1e3): 2.5e-11, "no bilinear image", 1e-4 high; 0.027
+    # balanced; review of 2026-12-18), the image's transfer function does not
+    b = P.blocks
+    s = io_scaling(b["A"], (b["B1"], b["B2"]), (b["C1"], b["C2"]), canonical=True) if n else np.ones(0)
+    Pb = P.replace(A=b["A"] * s[None, :] / s[:, None], B1=b["B1"] / s[:, None], B2=b["B2"] / s[:, None],
+                   C1=b["C1"] * s[None, :], C2=b["C2"] * s[None, :])
+    A = np.asarray(Pb.A, float)
     rc = {kind: (1.0 / np.linalg.cond(M) if n else 1.0)
           for kind, M in (("standard", A + np.eye(n)), ("flipped", np.eye(n) - A))}
     kind = max(rc, key=rc.get)
     if not rc[kind] >= settings.rank_rtol:
         return None
-    Pc = GeneralizedPlant.from_statespace(control.ss(*_bilinear.plant_image(P, kind)), P.ny, P.nu)
-    return Pc, kind
+    Pc = GeneralizedPlant.from_statespace(control.ss(*_bilinear.plant_image(Pb, kind)), P.ny, P.nu)
+    return Pc, kind, s
 
 
 def _discrete_controller(K, kind, dt, settings):
@@ -75,7 +84,7 @@ def via_bilinear_image(P, gamma, settings, continuous):
     img = bilinear_image(P, settings)
     if img is None:
         return None
-    Pc, kind = img
+    Pc, kind, s = img
     res = continuous(Pc, gamma, settings)
     K = _discrete_controller(res.K, kind, P.dt, settings)
     if K is None:
@@ -89,5 +98,16 @@ def via_bilinear_image(P, gamma, settings, continuous):
     stats["times"] = dict(stats.get("times", {}), verify_discrete=seconds)
     upper = float(ver.hinf_norm)
     return HinfResult(K=K, gamma=upper, gamma_opt=float(min(res.gamma_opt, upper)), closed_loop=CL, method="lmi",
-                      certificate=dict(res.certificate), verification=ver, stats=stats, plant=P,
+                      certificate=_user_coordinates(res.certificate, s), verification=ver, stats=stats, plant=P,
                       gamma_design=float(res.gamma_design), gamma_lower=res.gamma_lower)
+
+
+def _user_coordinates(cert, s):
+    """The image's certificates in the user's state units (``x = diag(s) x_b``):
+    ``R, Y`` (on x x^T) to ``T R T^T``, ``S, X`` (on the dual) to ``T^-T S T^-1``."""
+    out = dict(cert)
+    for key, f in (("R", s), ("Y", s), ("S", 1.0 / s), ("X", 1.0 / s)):
+        M = out.get(key)
+        if isinstance(M, np.ndarray) and M.shape == (s.size, s.size):
+            out[key] = M * f[:, None] * f[None, :]
+    return out

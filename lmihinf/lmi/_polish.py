@@ -186,12 +186,18 @@ def _parrott(b, rtol):
 
 def _regular(b, rtol):
     """D12 full column rank and D21 full row rank, with margin ``rtol`` relative to the
-    size of the channel they belong to (``[B2; D12]``, resp. ``[C2, D21]``)."""
-    for k, other, need, axis in (("D12", "B2", b["D12"].shape[1], 0), ("D21", "C2", b["D21"].shape[0], 1)):
+    largest D block (the scale lmihinf.check_assumptions decides ranks on).
+
+    Not relative to ``[B2; D12]`` (``[C2, D21]``): B2 and C2 change with the state
+    coordinates, so a diagonal scaling of sp211's S/KS plant (W1^2) made ``||[C2, D21]||``
+    8e4 instead of 80, D21 = 1 "nearly rank deficient", and skipped the polish: gamma_opt
+    11.94 for 2.044 (review of 2026-12-18; tests/test_lmi_realizations.py)."""
+    scale = max([np.linalg.norm(b[k], 2) if b[k].size else 0.0 for k in ("D11", "D12", "D21", "D22")]
+                + [np.finfo(float).tiny])
+    for k, need in (("D12", b["D12"].shape[1]), ("D21", b["D21"].shape[0])):
         M = b[k]
         s = np.linalg.svd(M, compute_uv=False) if M.size else np.zeros(0)
-        size = np.linalg.norm(np.concatenate([b[other], M], axis=axis), 2)
-        if s.size < need or not s[need - 1] > rtol * size:
+        if s.size < need or not s[need - 1] > rtol * scale:
             return False, f"{k} is (nearly) rank deficient"
     return True, ""
 

@@ -25,9 +25,10 @@ __all__ = ["synthesize"]
 
 
 def _design_level(gamma, gopt, attempt, prep, settings):
-    """``gamma_design``: the requested gamma, or gamma_opt backed off (Notes 2)."""
+    """``gamma_design``: the requested gamma (at most ``_tuning.REQUEST_CAP`` times
+    gamma_opt), or gamma_opt backed off (Notes 2)."""
     if gamma is not None:
-        return float(gamma)
+        return float(min(gamma, _tuning.REQUEST_CAP * max(gopt.gamma_opt, _tuning.ZERO_GAMMA * prep.unit)))
     b = settings.lmi_backoff * _tuning.BACKOFF_FACTORS[attempt.level]
     # gamma* may be 0 (and is then not attained): an additive part, relative to the
     # data's unit level, only where gamma_opt is zero to the solver's accuracy

@@ -40,6 +40,12 @@ BACKOFF_FACTORS = (1.0, 4.0, 16.0, 64.0, 256.0)
 # gamma_opt counts as zero below this fraction of the data's unit level (the SDP's
 # accuracy); the backoff then has an additive part, this fraction of the unit level.
 ZERO_GAMMA = 1e-6
+# A requested gamma above this many times gamma_opt (or the ZERO_GAMMA level) is designed
+# at that level: every controller below it is below the request, and far above the
+# optimum the center and change-of-variables SDPs were unbounded (sp211 at gamma = 1e100:
+# status 'unbounded' three times, Clarabel panicking on stderr, the Glover-Doyle
+# fallback taken; review of 2026-12-18).
+REQUEST_CAP = 1e3
 
 # An SDP value this far (relative) from the polished one is noted in stats["gamma_opt_notes"].
 POLISH_WARN = 1e-3

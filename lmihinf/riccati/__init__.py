@@ -7,7 +7,6 @@ independent computations.
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 
@@ -120,7 +119,9 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
     times = {}
     N, bilinear, scale, Pc = _prepared(P, settings, times)
     if gamma is not None:
-        _check_gamma(gamma, scale)
+        from ..synthesis import check_gamma
+
+        check_gamma(gamma, scale)
 
     given = None
     with _stats.timed(times, "gamma_search"):
@@ -157,19 +158,6 @@ def synthesize(P, gamma=None, settings=DEFAULT_SETTINGS, **options):
 
 
 _COORDINATES = ("Schur", "balanced")
-
-
-def _check_gamma(gamma, scale):
-    """A requested gamma the formulas can represent: ``gamma^2`` (which they form) a normal,
-    finite float on the plant's scale (1e160 had overflowed into a bare ValueError)."""
-    try:
-        g = float(gamma)
-    except (TypeError, ValueError):
-        raise DimensionError(f"gamma: expected a number > 0, found {gamma!r}") from None
-    r = g / scale if scale > 0 else g
-    if not (math.isfinite(g) and g > 0 and math.isfinite(r * r) and r * r >= np.finfo(float).tiny):
-        raise DimensionError(f"gamma: expected a number > 0 within about 1e+-150 of the plant's scale "
-                             f"({scale:.3g}), found {gamma!r}; gamma=None gives the optimum")
 
 
 def _design_feasibility(Nc, g_design, settings, ctx):
