@@ -58,3 +58,24 @@ def test_gamma_beyond_the_representable_range_is_named(method):
     P = examples.EXAMPLES["sp211"].plant()
     with pytest.raises(lmihinf.DimensionError, match="gamma"):
         lmihinf.hinfsyn(P, method=method, gamma=1e200)
+
+
+def test_singular_plant_gamma_opt_not_above_a_peers_verified_controller():
+    # singular D12: the elimination SDP ended 'optimal' at 0.590954 where a controller
+    # achieves 0.586959 (review, 2026-12-18). A peer's (SLICOT SB10AD) controller for the
+    # regularized plant, closed on the true plant, is an achievable level the reported
+    # infimum must not exceed
+    control = pytest.importorskip("control")
+    pytest.importorskip("slycot")
+    from lmihinf.lmi._regularized import regularized
+
+    P = examples.singular_d12_plant()
+    Preg = regularized(P, 1e-6 * P.scale())
+    K, _, _, _ = control.hinfsyn(Preg.to_statespace(), Preg.ny, Preg.nu)
+    cl = np.linalg.eigvals(np.asarray(P.lft(K).A))
+    assert cl.real.max() < 0
+    achieved = lmihinf.hinfnorm(P.lft(K))[0]
+    res = lmihinf.hinfsyn(P, method="lmi")
+    assert res.gamma_opt <= achieved * (1 + 1e-9)
+    assert res.gamma_lower is None or res.gamma_lower <= res.gamma_opt
+    assert res.verification.passed and res.gamma_opt <= res.gamma

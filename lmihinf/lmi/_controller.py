@@ -33,6 +33,7 @@ from ._elimination import scaled_optimum, solve_center
 from ._explicit import explicit_variables
 from ._linalg import min_eig
 from ._reconstruct import IllPosedLoopError, loop_shift, reconstruct
+from ._regularized import design as regularized_design
 from ._scaling import Scaling
 
 __all__ = ["ControllerFailure", "Controller", "design_controller", "explicit_controller", "riccati_controller"]
@@ -121,8 +122,10 @@ def design_controller(prep, gopt, gamma_design, attempt, settings, stats):
 
 
 def riccati_controller(prep, gopt, gamma_design, attempt, settings, stats):
-    """The Glover-Doyle central controller at ``gamma_design`` (regular plants), or
-    ControllerFailure: the policy's alternative to a failed change of variables.
+    """The Glover-Doyle central controller at ``gamma_design`` (regular plants; singular
+    ones: of the largest regularization whose optimum is below it,
+    :func:`lmihinf.lmi._regularized.design`), or ControllerFailure: the policy's
+    alternative to a failed change of variables.
 
     ``X``, ``Y`` of the result are the Riccati solutions ``X_inf``, ``Y_inf`` (not the
     change-of-variables matrices); the controller is verified by the driver like any.
@@ -130,6 +133,17 @@ def riccati_controller(prep, gopt, gamma_design, attempt, settings, stats):
     from .. import riccati  # the Riccati method is independent of this package
     from .._errors import LmihinfError
 
+    if not prep.regular:   # singular: the regularized plant's central controller
+        try:
+            K, eps = regularized_design(gopt.regularized, gamma_design)
+        except LmihinfError as exc:
+            stats["solves"].append(dict(phase="controller", source="riccati_regularized",
+                                        status=type(exc).__name__, gamma=gamma_design))
+            raise ControllerFailure("solver", f"the regularized Riccati controller at gamma={gamma_design:.10g}: "
+                                    f"{exc}") from exc
+        stats["solves"].append(dict(phase="controller", source="riccati_regularized", status="optimal",
+                                    gamma=gamma_design, eps=eps))
+        return Controller(K=K, X=None, Y=None, margins={}, source="riccati_regularized")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", NumericalWarning)

@@ -45,6 +45,7 @@ from . import _tuning
 from ._dual_bound import dual_lower_bound
 from ._elimination import solve_elimination
 from ._polish import polish_gamma
+from ._regularized import upper_bound
 from ._scaling import certificate_scaling, initial_scaling, modal_scaling
 
 __all__ = ["GammaOpt", "gamma_optimal"]
@@ -75,7 +76,12 @@ class GammaOpt:
     notes : tuple of str
         Remarks for the result's warning (an SDP value far from the polished one).
     source : str
-        ``"plain"``, ``"scaled"`` or ``"rescaled"``; ``"+polish"`` appended when polished.
+        ``"plain"``, ``"scaled"`` or ``"rescaled"``; ``"+polish"`` appended when polished,
+        ``"+regularized"`` when a regularized Riccati optimum was below the SDP's value.
+    regularized : tuple of (eps, achieved, K)
+        Singular plants: the regularized plants' Riccati controllers and their verified
+        norms on the plant, each an upper bound on gamma* (:mod:`lmihinf.lmi._regularized`);
+        empty for regular plants.
     """
 
     gamma_opt: float
@@ -90,6 +96,7 @@ class GammaOpt:
     scaling: object
     blocks: dict
     notes: tuple = ()
+    regularized: tuple = ()
 
 
 def _candidate(name, b, sc, dt, settings, stats, defaults):
@@ -284,6 +291,14 @@ def gamma_optimal(prep, settings, stats):
     if pol is not None:
         gamma_opt, source, certified = pol[0], source + "+polish", True
         stats["gamma_lower_riccati"] = pol[1]
+    regularized = () if prep.regular else upper_bound(prep.P, settings, stats)
+    if regularized:
+        g_reg = min(a for _, a, _ in regularized)
+        if g_reg < gamma_opt * (1.0 - _tuning.TAKE_SCALED_RTOL):
+            # a verified controller below the SDP's value: that value is not the optimum
+            notes.append(f"the elimination SDP's value {gamma_opt:.10g} is above the verified norm "
+                         f"{g_reg:.10g} of a regularized Riccati controller, which is reported")
+            gamma_opt, source = g_reg, source + "+regularized"
     if gamma_lower is not None and gamma_lower > gamma_opt:
         # a certified bound above the estimate: the estimate is wrong, the bound is not
         gamma_opt = gamma_lower
@@ -298,4 +313,4 @@ def gamma_optimal(prep, settings, stats):
     return GammaOpt(gamma_opt=float(gamma_opt), gamma_sdp=float(best["gamma"]), certified=certified,
                     gamma_lower=gamma_lower, R=best["R"], S=best["S"], source=source, Rw=w["Rs"], Sw=w["Ss"],
                     scaling=w["sc"] or prep.scaling, blocks=w["b"] if w["sc"] else prep.bs,
-                    notes=tuple(notes))
+                    notes=tuple(notes), regularized=regularized)

@@ -74,7 +74,8 @@ def after(attempt, failure, fixed_gamma=False, regular=False):
     fixed_gamma : bool
         A gamma was requested: the level cannot be backed off.
     regular : bool
-        D12 and D21 have full rank (the Riccati formulas apply).
+        The Riccati formulas apply: D12 and D21 have full rank, or (singular plants) a
+        regularized plant's optimum was found (:mod:`lmihinf.lmi._regularized`).
 
     Rules: a failed explicit construction from the scaled gamma-optimal certificates is
     followed by the one from the center; a failed one from the center is repeated in the user's coordinates, then

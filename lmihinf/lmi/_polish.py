@@ -192,7 +192,7 @@ def _regular(b, rtol):
     coordinates, so a diagonal scaling of sp211's S/KS plant (W1^2) made ``||[C2, D21]||``
     8e4 instead of 80, D21 = 1 "nearly rank deficient", and skipped the polish: gamma_opt
     11.94 for 2.044 (review of 2026-12-18; tests/test_lmi_realizations.py)."""
-    scale = max([np.linalg.norm(b[k], 2) if b[k].size else 0.0 for k in ("D11", "D12", "D21", "D22")]
+    scale = max([np.linalg.norm(b[k], 2) for k in ("D11", "D12", "D21", "D22") if k in b and b[k].size]
                 + [np.finfo(float).tiny])
     for k, need in (("D12", b["D12"].shape[1]), ("D21", b["D21"].shape[0])):
         M = b[k]

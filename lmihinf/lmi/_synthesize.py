@@ -151,6 +151,9 @@ def _pipeline(P, gamma, settings, notes=None, origin=None):
         raise InfeasibleError(f"gamma={gamma:.10g} is not above the optimum gamma_opt={gopt.gamma_opt:.10g} "
                               "of the elimination LMIs: no controller achieves ||Tzw||_inf < gamma")
     queue, error = [_policy.first_attempt(prep.dt)], None
+    # the Riccati alternative of the policy: the central controller, or on a singular plant
+    # that of a regularized plant whose optimum the Riccati method found (._regularized)
+    riccati_ok = prep.regular or bool(gopt.regularized)
     while queue:
         attempt = queue.pop(0)
         gamma_design = _design_level(gamma, gopt, attempt, prep, settings)
@@ -160,7 +163,7 @@ def _pipeline(P, gamma, settings, notes=None, origin=None):
                 ctrl = build(prep, gopt, gamma_design, attempt, settings, stats)
         except ControllerFailure as exc:
             error = SolverError(str(exc), status=exc.status)
-            queue = list(_policy.after(attempt, exc.kind, gamma is not None, prep.regular)) + queue
+            queue = list(_policy.after(attempt, exc.kind, gamma is not None, riccati_ok)) + queue
             if not _policy.is_shortcut(attempt):   # a shortcut's failure is no recovery
                 notes.append(f"{exc} ({attempt})")
             continue
@@ -171,7 +174,7 @@ def _pipeline(P, gamma, settings, notes=None, origin=None):
             return _result(P, ctrl, CL, ver, gopt, gamma_design, notes, stats)
         error = VerificationError(f"the LMI controller failed verification: {ver.summary()}", ver)
         notes.append(f"verification failed at gamma_design {gamma_design:.10g}: {ver.summary()}")
-        queue = list(_policy.after(attempt, "verification", gamma is not None, prep.regular)) + queue
+        queue = list(_policy.after(attempt, "verification", gamma is not None, riccati_ok)) + queue
     raise error
 
 
