@@ -291,7 +291,10 @@ def gamma_optimal(prep, settings, stats):
     if pol is not None:
         gamma_opt, source, certified = pol[0], source + "+polish", True
         stats["gamma_lower_riccati"] = pol[1]
-    regularized = () if prep.regular else upper_bound(prep.P, settings, stats)
+    # singular plants: verified regularized designs cap the SDP's value -- not when that is
+    # zero to the solver's accuracy (gamma* ~ 0: nothing to gain, four designs to pay)
+    zero = gamma_opt <= _tuning.ZERO_GAMMA * prep.unit
+    regularized = () if prep.regular or zero else upper_bound(prep.P, settings, stats)
     if regularized:
         g_reg = min(a for _, a, _ in regularized)
         if g_reg < gamma_opt * (1.0 - _tuning.TAKE_SCALED_RTOL):
