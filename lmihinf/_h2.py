@@ -8,8 +8,9 @@ instead of 1.5811 (the computed trace was -0.0039), and a similarity of conditio
 moved the value by 3e-3 (an independent review, 2026-12-18; tests/test_h2norm.py).
 Two remedies, as for :mod:`lmihinf._freqresp`:
 
-* an exact diagonal similarity (powers of 2) that balances A together with B and C
-  first (:func:`lmihinf._balance.balance_io`): the same data in other state units;
+* an exact diagonal similarity (powers of 2) that balances A (canonically: exact
+  rescalings give the same data; the common factor set by B and C) first
+  (:func:`lmihinf._balance.balance_io`): the same data in other state units;
 * iterative refinement of ``P`` kept as an unevaluated sum ``P_hi + P_lo``, with the
   Lyapunov residual -- ``A P + P A^T + B B^T = [A, P, B] [P; A^T; B^T]`` for the data's
   P, one matrix product -- and the trace computed in twice the working precision
@@ -102,6 +103,10 @@ def h2norm_data(A, B, C, D, dt):
     if n == 0 or B.shape[1] == 0 or C.shape[0] == 0:
         return float(np.sqrt(dd))
     A, B, C = balance_io(A, B, C)
+    # B and C to unit size by powers of 2 (exact): trace(C P C^T) scales as their squares
+    # and underflowed for B of 1e-160 (review, 2026-12-18)
+    fb, fc = (2.0 ** np.round(np.log2(max(np.abs(M).max(), np.finfo(float).tiny))) for M in (B, C))
+    B, C = B / fb, C / fc
     solve = _solver(A, discrete)
     Ph = solve(B @ B.T)
     Ph = (Ph + Ph.T) / 2
@@ -119,5 +124,5 @@ def h2norm_data(A, B, C, D, dt):
     Yh, Yl = _prod2(np.hstack([C, C]), np.vstack([Ph, Pl]))
     y = np.concatenate([Yh.ravel(), Yl.ravel()])[None, :]
     c = np.concatenate([C.ravel(), C.ravel()])[:, None]
-    val = float(_dot2(y, c[None])[0, 0, 0]) + dd
-    return float(np.sqrt(max(val, 0.0)))
+    val = float(_dot2(y, c[None])[0, 0, 0])
+    return float(np.hypot(np.sqrt(max(val, 0.0)) * fb * fc, np.sqrt(dd)))

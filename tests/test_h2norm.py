@@ -99,3 +99,32 @@ def test_unstable_system_with_an_empty_port_has_infinite_norms(shape_b, shape_c)
     # and a stable one with an empty port is 0
     assert lmihinf.hinfnorm((-A, B, C, D))[0] == 0.0
     assert lmihinf.h2norm((-A, B, C, D)) == 0.0
+
+
+@pytest.mark.parametrize("scale", [1e-160, 1e-170, 1e150])
+def test_h2norm_of_a_tiny_or_huge_system_does_not_underflow(scale):
+    # trace(C P C^T) scales as |B|^2 |C|^2: 1e-160 lost 4 digits and 1e-170 gave 0
+    A = np.array([[0.0, 1.0], [-1.0, -0.2]])
+    B, C = np.array([[0.0], [1.0]]) * scale, np.array([[1.0, 0.0]])
+    np.testing.assert_allclose(lmihinf.h2norm((A, B, C, np.zeros((1, 1)))), scale / np.sqrt(0.4), rtol=1e-14, atol=0)
+
+
+def test_canonical_balancing_gives_bit_identical_data_under_exact_rescalings():
+    # lmihinf._balance.io_scaling(canonical=True): the property the LMI initial scaling
+    # relies on (tests/test_mixed.py); xGEBAL alone stops within a factor 2 of balance,
+    # wherever it started
+    from lmihinf._balance import io_scaling
+
+    rng = np.random.default_rng(0)
+    for A, B, C in ((rng.standard_normal((4, 4)), rng.standard_normal((4, 2)), rng.standard_normal((2, 4))),
+                    (np.array([[0.0, 1, 0], [0, 0, 1], [-6, -11, -6]]), np.array([[0.0], [0], [1]]),
+                     np.array([[1.0, 0, 0]]))):
+        n = A.shape[0]
+        s0 = io_scaling(A, (B,), (C,), canonical=True)
+        ref = (A * s0[None, :] / s0[:, None], B / s0[:, None], C * s0[None, :])
+        for k in (1, 7, 20, 40):
+            d = 2.0 ** np.round(np.linspace(0, k, n))
+            Ad, Bd, Cd = A * d[None, :] / d[:, None], B / d[:, None], C * d[None, :]
+            s = io_scaling(Ad, (Bd,), (Cd,), canonical=True)
+            for got, want in zip((Ad * s[None, :] / s[:, None], Bd / s[:, None], Cd * s[None, :]), ref):
+                np.testing.assert_array_equal(got, want)

@@ -79,3 +79,16 @@ def test_singular_plant_gamma_opt_not_above_a_peers_verified_controller():
     assert res.gamma_opt <= achieved * (1 + 1e-9)
     assert res.gamma_lower is None or res.gamma_lower <= res.gamma_opt
     assert res.verification.passed and res.gamma_opt <= res.gamma
+
+
+def test_requested_gamma_on_a_plant_whose_w_reaches_nothing():
+    # B1 = 0, D21 = 0: every controller gives T_zw = 0, gamma* = 0 and the data's unit
+    # level is 0; the request cap (1e3 gamma_opt) had become 0 and the design failed, and
+    # the SDP's value -1.5e-9 was reported as gamma_opt (review, 2026-12-18)
+    A = np.array([[-1.0, 0.5], [0.0, -2.0]])
+    P = lmihinf.GeneralizedPlant(A, np.zeros((2, 1)), np.ones((2, 1)), np.ones((1, 2)), np.ones((1, 2)),
+                                 np.zeros((1, 1)), np.ones((1, 1)), np.zeros((1, 1)), np.zeros((1, 1)))
+    for gamma in (None, 1.0):
+        res = lmihinf.hinfsyn(P, method="lmi", gamma=gamma)
+        assert res.verification.passed and res.gamma_opt >= 0.0
+        assert res.gamma == 0.0

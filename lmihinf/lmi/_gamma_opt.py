@@ -286,7 +286,8 @@ def gamma_optimal(prep, settings, stats):
         return None
     best, certified = _best(cands)
     gamma_lower, lower_source = _lower_bound(prep, cands, stats)
-    gamma_opt, source = best["gamma"], best["name"]
+    # an SDP value below 0 is round-off of gamma* = 0 (-1.5e-9 on a plant with B1 = 0)
+    gamma_opt, source = max(best["gamma"], 0.0), best["name"]
     stats["polish"] = "skipped" if not prep.regular else "converged" if pol else "failed"
     if pol is not None:
         gamma_opt, source, certified = pol[0], source + "+polish", True

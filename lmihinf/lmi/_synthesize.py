@@ -28,7 +28,10 @@ def _design_level(gamma, gopt, attempt, prep, settings):
     """``gamma_design``: the requested gamma (at most ``_tuning.REQUEST_CAP`` times
     gamma_opt), or gamma_opt backed off (Notes 2)."""
     if gamma is not None:
-        return float(min(gamma, _tuning.REQUEST_CAP * max(gopt.gamma_opt, _tuning.ZERO_GAMMA * prep.unit)))
+        ref = max(gopt.gamma_opt, _tuning.ZERO_GAMMA * prep.unit)
+        # no cap without a positive reference (gamma* = 0 on a plant whose w reaches
+        # nothing: B1 = 0, unit 0 -- a cap of 0 made the design fail; review 2026-12-18)
+        return float(min(gamma, _tuning.REQUEST_CAP * ref)) if ref > 0 else float(gamma)
     b = settings.lmi_backoff * _tuning.BACKOFF_FACTORS[attempt.level]
     # gamma* may be 0 (and is then not attained): an additive part, relative to the
     # data's unit level, only where gamma_opt is zero to the solver's accuracy
