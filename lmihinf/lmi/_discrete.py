@@ -22,11 +22,11 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from .._balance import io_scaling
 from .._errors import VerificationError
 from .._result import HinfResult, verify_controller
 from ..plant import GeneralizedPlant
 from ..riccati import _bilinear
+from ._scaling import balance_state
 
 __all__ = ["bilinear_image", "via_bilinear_image"]
 
@@ -44,7 +44,7 @@ def bilinear_image(P, settings):
     # (sb10dd scaled by diag(1e-3 .. 1e3): 2.5e-11, "no bilinear image", 1e-4 high; 0.027
     # balanced; review of 2026-12-18), the image's transfer function does not
     b = P.blocks
-    s = io_scaling(b["A"], (b["B1"], b["B2"]), (b["C1"], b["C2"]), canonical=True) if n else np.ones(0)
+    s = balance_state(b) if n else np.ones(0)
     Pb = P.replace(A=b["A"] * s[None, :] / s[:, None], B1=b["B1"] / s[:, None], B2=b["B2"] / s[:, None],
                    C1=b["C1"] * s[None, :], C2=b["C2"] * s[None, :])
     A = np.asarray(Pb.A, float)

@@ -29,7 +29,7 @@ import numpy as np
 
 from .._balance import io_scaling
 
-__all__ = ["Scaling", "initial_scaling", "certificate_scaling", "modal_scaling", "pow2"]
+__all__ = ["Scaling", "balance_state", "initial_scaling", "certificate_scaling", "modal_scaling", "pow2"]
 
 
 def pow2(v):
@@ -110,7 +110,7 @@ class Scaling:
         return T.T @ M @ T / c
 
 
-def _balance_state(blocks, io=True):
+def balance_state(blocks, io=True):
     """Diagonal ``t`` (powers of 2) balancing A together with ``[B1, B2]`` and ``[C1; C2]``
     (:func:`lmihinf._balance.io_scaling`), or A alone (``io=False``). A alone did not
     undo an exact rescaling of the states of SGC97's example 7 (a factor 2^30 left: the
@@ -135,7 +135,7 @@ def initial_scaling(blocks, dt, io=True):
     """
     A = blocks["A"]
     n = A.shape[0]
-    t = _balance_state(blocks, io) if n else np.ones(0)
+    t = balance_state(blocks, io) if n else np.ones(0)
     T = np.diag(t)
     A1 = A * (t[None, :] / t[:, None])
     alpha = 1.0
